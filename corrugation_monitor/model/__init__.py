@@ -1,0 +1,1 @@
+"""Pure physics of the inertia-coupled corrugation model (Afferrante & Ciavarella)."""
