@@ -1,0 +1,105 @@
+"""Wheel rotational inertia coupling (eqs. 40-44) and vertical dynamics (normal-load response).
+
+Conventions: SI units, time dependence ``exp(+i omega t)``.
+
+* Rotation: ``I_w dOmega/dt = (Q - Q0) R`` (eq. 40), so ``i omega I_w Omega1 = Q1 R`` (eq. 41).
+* Vertical: a rail profile of height ``Delta`` (up positive) under the contact centre and a
+  normal contact force ``P1`` (compression positive) are related by
+  ``P1 = Delta / (alpha_R + alpha_C + alpha_W)`` with ``alpha_W = -1/(M omega^2)`` (the wheel's
+  unsprung mass, upward displacement per upward force), ``alpha_C = 1/k_H`` (the linearised
+  Hertz spring) and ``alpha_R`` the rail's point receptance (downward displacement per
+  downward force). See ``shared/reference/model-notes.md`` section 4.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .contact import TransientCoefficients
+
+
+class Regime(enum.Enum):
+    """How the wheel's rotation responds to the tangential-load oscillation (section 5.1)."""
+
+    #: The paper's model: finite wheel inertia, eqs. (41)-(44).
+    FINITE_INERTIA = "finite"
+    #: ``I_ad -> infinity``: ``Omega1 = 0``, constant creepage (Grassie & Johnson).
+    CONSTANT_CREEPAGE = "constant-creepage"
+    #: ``I_ad -> 0``: ``Q1 = 0``, constant tangential load (Grassie & Edwards; Meehan et al.).
+    CONSTANT_LOAD = "constant-load"
+
+    @classmethod
+    def parse(cls, text: str) -> Regime:
+        for member in cls:
+            if member.value == text:
+                return member
+        names = ", ".join(m.value for m in cls)
+        raise ValueError(f"unknown inertia regime {text!r}; expected one of {names}")
+
+
+def wheel_inertia_from_beta(beta: float, mass: float, radius: float) -> float:
+    """Polar inertia of one wheel, ``I = beta M R^2 / 2`` (section 5), kg m^2."""
+    return 0.5 * beta * mass * radius**2
+
+
+def dimensionless_inertia(
+    inertia: ArrayLike, speed: ArrayLike, load: ArrayLike, radius: float
+) -> NDArray[np.float64]:
+    """``I_ad = I_w V^2 / (P0 R^3)`` (section 4): large -> constant creepage, small -> constant
+    tangential load."""
+    return np.asarray(
+        np.asarray(inertia) * np.asarray(speed) ** 2 / (np.asarray(load) * radius**3), float
+    )
+
+
+def spin_per_normal_load(
+    coeffs: TransientCoefficients,
+    omega: ArrayLike,
+    inertia: float,
+    radius: float,
+    regime: Regime,
+) -> NDArray[np.complex128]:
+    """``Omega1 / P1`` (rad/s per N) from eqs. (35) and (41).
+
+    Eliminating ``Q1`` between ``Q1 = C_P P1 + C_Omega Omega1`` and
+    ``i omega I_w Omega1 = Q1 R`` gives ``Omega1 = C_P R P1 / (i omega I_w - C_Omega R)``,
+    which is eq. (43) rearranged and stays finite in both limits.
+    """
+    if regime is Regime.CONSTANT_CREEPAGE:
+        return np.zeros(np.broadcast(coeffs.c_p, coeffs.c_omega).shape, np.complex128)
+    if regime is Regime.CONSTANT_LOAD:
+        return np.asarray(-coeffs.c_p / coeffs.c_omega, np.complex128)
+    w = np.asarray(omega, dtype=np.float64)
+    return np.asarray(
+        coeffs.c_p * radius / (1j * w * inertia - coeffs.c_omega * radius), np.complex128
+    )
+
+
+def tangential_per_normal_load(
+    coeffs: TransientCoefficients, spin_per_load: ArrayLike
+) -> NDArray[np.complex128]:
+    """``Q1 / P1 = C_P + C_Omega Omega1/P1`` (eqs. 35, 43), dimensionless."""
+    return np.asarray(coeffs.c_p + coeffs.c_omega * np.asarray(spin_per_load), np.complex128)
+
+
+def dissipation_per_normal_load(
+    coeffs: TransientCoefficients, spin_per_load: ArrayLike
+) -> NDArray[np.complex128]:
+    """``D1 / P1 = D_P + D_Omega Omega1/P1`` (eqs. 35, 44), W/N."""
+    return np.asarray(coeffs.d_p + coeffs.d_omega * np.asarray(spin_per_load), np.complex128)
+
+
+def normal_load_per_profile(
+    rail_receptance: ArrayLike, contact_stiffness: ArrayLike, wheel_mass: float, omega: ArrayLike
+) -> NDArray[np.complex128]:
+    """``P1 / Delta = 1 / (alpha_R + 1/k_H - 1/(M omega^2))``, N/m (model notes section 4).
+
+    ``wheel_mass = inf`` removes the wheel's inertia term (a wheel that cannot move vertically).
+    """
+    w = np.asarray(omega, dtype=np.float64)
+    alpha_w = -1.0 / (wheel_mass * w**2)
+    total = np.asarray(rail_receptance) + 1.0 / np.asarray(contact_stiffness) + alpha_w
+    return np.asarray(1.0 / total, np.complex128)

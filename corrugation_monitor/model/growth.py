@@ -1,0 +1,163 @@
+"""Where the wear lands, the growth spectrum, the critical wavelength and the growth index.
+
+Conventions: SI units, time dependence ``exp(+i omega t)``, profile height ``Delta`` up positive.
+
+Wear phase (model notes section 5). Under full stick the energy is released at the trailing
+edge ``x = +a0``, half a contact length behind the centre. A rail point reaches the trailing
+edge ``a0/V`` after it passed under the centre, so the wear profile relative to the
+corrugation is ``D1 exp(+i zeta/2) / Delta`` (``k a0 = zeta/2``). Wear removes material, so the
+corrugation grows where the wear is largest in the troughs::
+
+    growth rate  G(lambda) = -Re(D1 exp(i zeta/2) / Delta)          [W/m]
+
+and the most rapidly growing (critical) wavelength maximises ``G`` (the paper's "maximum
+negative real part of the dissipation function", section 5, with the phase correction).
+
+Growth index. With an energy wear law (worn volume = ``k_w`` x dissipated energy), the energy
+dissipated per unit rail area by one wheel passage is ``D/(V w)`` (``w`` the contact width);
+the first-order wear depth is ``k_w D1 e^{i zeta/2}/(V w)`` against a profile ``Delta``, so the
+fractional change of corrugation amplitude per wheel passage is::
+
+    growth index  g = k_w G / (V w)                                   [dimensionless]
+
+``g > 0`` grows; about ``ln 2 / g`` passages double the amplitude.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Energy wear coefficient, m^3/J: the mild regime of the BRR wear function,
+#: 5.3 ug/(m mm^2) per N/mm^2 of T-gamma/A, i.e. 5.3e-9 kg/J, over steel's 7800 kg/m^3.
+DEFAULT_WEAR_COEFFICIENT = 5.3e-9 / 7800.0
+
+#: Default search window, m. It spans the short-pitch band (20-80 mm) and reaches past it so
+#: that a maximum just beyond the band is seen as such and not pinned to 80 mm.
+DEFAULT_WINDOW = (0.020, 0.150)
+
+
+def wear_phase_factor(zeta: ArrayLike) -> NDArray[np.complex128]:
+    """``exp(+i zeta/2)``: trailing-edge wear lands ``a0`` behind the contact centre."""
+    return np.asarray(np.exp(0.5j * np.asarray(zeta, dtype=np.float64)), np.complex128)
+
+
+def growth_rate(dissipation_per_profile: ArrayLike, zeta: ArrayLike) -> FloatArray:
+    """``G = -Re(D1 e^{i zeta/2} / Delta)``, W/m; positive where the corrugation grows."""
+    d = np.asarray(dissipation_per_profile)
+    return np.asarray(-np.real(d * wear_phase_factor(zeta)), np.float64)
+
+
+def growth_index(
+    rate: ArrayLike, wear_coefficient: float, speed: ArrayLike, width: ArrayLike
+) -> FloatArray:
+    """``g = k_w G / (V w)``: fractional amplitude growth per wheel passage."""
+    return np.asarray(
+        wear_coefficient * np.asarray(rate) / (np.asarray(speed) * np.asarray(width)), float
+    )
+
+
+def passages_to_double(index: float) -> float:
+    """Wheel passages that double the corrugation amplitude at growth index ``index`` (inf if
+    it does not grow)."""
+    if not index > 0.0:
+        return math.inf
+    return math.log(2.0) / math.log1p(index)
+
+
+@dataclass(frozen=True)
+class CriticalSearch:
+    """Result of the maximum search over a wavelength window, one entry per state.
+
+    ``wavelength`` is NaN where nothing in the window grows (``grows`` false).
+    """
+
+    wavelength: FloatArray
+    rate: FloatArray
+    grows: NDArray[np.bool_]
+    at_window_edge: NDArray[np.bool_]
+
+
+def log_grid(window: tuple[float, float], points: int) -> FloatArray:
+    """Log-spaced wavelengths over the window (equal relative resolution at both ends)."""
+    lo, hi = window
+    return np.asarray(np.geomspace(lo, hi, points), np.float64)
+
+
+def find_critical(
+    grid: FloatArray,
+    rates: FloatArray,
+    refine: Callable[[FloatArray, NDArray[np.intp]], FloatArray] | None,
+    iterations: int = 48,
+) -> CriticalSearch:
+    """Maximise ``G`` over ``grid`` for each row of ``rates`` (shape ``(n, len(grid))``).
+
+    The grid maximum is refined by a vectorised golden-section search in ``log lambda`` on the
+    two neighbouring cells, evaluating ``refine(wavelengths, rows)`` (the rates of the states
+    ``rows`` at ``wavelengths``); with ``refine=None`` a parabola through the three grid
+    points is used instead. A maximum on the first or last grid point is reported as at the
+    window edge and not refined beyond it.
+    """
+    rates2 = np.atleast_2d(rates)
+    n, m = rates2.shape
+    idx = np.argmax(rates2, axis=1)
+    rows = np.arange(n)
+    best = rates2[rows, idx]
+    edge = (idx == 0) | (idx == m - 1)
+    lam = grid[idx].copy()
+    rate = best.copy()
+    inner = np.nonzero(~edge)[0]
+    if inner.size:
+        i = idx[inner]
+        x_lo, x_mid, x_hi = np.log(grid[i - 1]), np.log(grid[i]), np.log(grid[i + 1])
+        if refine is None:
+            y0, y1, y2 = rates2[inner, i - 1], rates2[inner, i], rates2[inner, i + 1]
+            denom = y0 - 2.0 * y1 + y2
+            h = x_mid - x_lo
+            with np.errstate(divide="ignore", invalid="ignore"):
+                shift = np.where(denom < 0.0, 0.5 * h * (y0 - y2) / denom, 0.0)
+            shift = np.clip(shift, -h, h)
+            lam[inner] = np.exp(x_mid + shift)
+            rate[inner] = y1 - 0.25 * (y0 - y2) * shift / h
+        else:
+            lam[inner], rate[inner] = _golden(refine, inner, x_lo, x_hi, iterations)
+            better = rate[inner] < best[inner]  # never return worse than the grid point
+            lam[inner] = np.where(better, grid[i], lam[inner])
+            rate[inner] = np.where(better, best[inner], rate[inner])
+    grows = rate > 0.0
+    lam = np.where(grows, lam, np.nan)
+    return CriticalSearch(lam, rate, grows, edge & grows)
+
+
+_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def _golden(
+    refine: Callable[[FloatArray, NDArray[np.intp]], FloatArray],
+    rows: NDArray[np.intp],
+    lo: FloatArray,
+    hi: FloatArray,
+    iterations: int,
+) -> tuple[FloatArray, FloatArray]:
+    a, b = lo.copy(), hi.copy()
+    c = b - _INV_PHI * (b - a)
+    d = a + _INV_PHI * (b - a)
+    fc = refine(np.exp(c), rows)
+    fd = refine(np.exp(d), rows)
+    for _ in range(iterations):
+        left = fc > fd  # the maximum lies in [a, d]: drop (d, b]; else drop [a, c)
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        new_c = np.where(left, b - _INV_PHI * (b - a), d)
+        new_d = np.where(left, c, a + _INV_PHI * (b - a))
+        f_new = refine(np.exp(np.where(left, new_c, new_d)), rows)
+        fc, fd = np.where(left, f_new, fd), np.where(left, fc, f_new)
+        c, d = new_c, new_d
+    x = np.where(fc > fd, c, d)
+    return np.exp(x), np.maximum(fc, fd)

@@ -1,0 +1,225 @@
+"""Typed parameter sets of the model, validated with messages that name the bad field.
+
+Everything is SI: kg, m, N, Pa, kg m^2. A vehicle is described PER WHEEL (the paper's
+model is one wheel on one rail): ``wheel_mass`` is the unsprung mass one wheel carries
+(half a wheelset), ``wheel_inertia`` the polar inertia of one wheel (half a wheelset's),
+``axle_load`` the nominal load of the axle (the wheel load is half of it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from .contact import PAPER_2D_EXPONENT, effective_modulus
+from .dynamics import Regime, wheel_inertia_from_beta
+from .growth import DEFAULT_WEAR_COEFFICIENT, DEFAULT_WINDOW
+from .track import RailReceptance, RigidTrack
+
+
+class ConfigError(ValueError):
+    """A parameter is missing, of the wrong type or out of range; the message names it."""
+
+
+def check_positive(name: str, value: object, *, allow_inf: bool = False) -> float:
+    """Return ``value`` as a float if it is a positive number, else raise ConfigError."""
+    number = _number(name, value)
+    if not (number > 0.0) or (math.isinf(number) and not allow_inf):
+        raise ConfigError(f"{name}: must be a positive finite number, got {value!r}")
+    return number
+
+
+def check_range(name: str, value: object, lo: float, hi: float) -> float:
+    """Return ``value`` as a float if ``lo <= value <= hi``, else raise ConfigError."""
+    number = _number(name, value)
+    if not (lo <= number <= hi):
+        raise ConfigError(f"{name}: must be between {lo:g} and {hi:g}, got {value!r}")
+    return number
+
+
+def _number(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{name}: must be a number, got {value!r}")
+    number = float(value)
+    if math.isnan(number):
+        raise ConfigError(f"{name}: must be a number, got NaN")
+    return number
+
+
+def _reject_unknown(prefix: str, data: Mapping[str, Any], allowed: set[str]) -> None:
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"{prefix}{unknown[0]}: unknown field; expected one of {', '.join(sorted(allowed))}"
+        )
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """One wheel of a vehicle.
+
+    Attributes:
+        name: label used in reports.
+        wheel_mass: unsprung mass carried by one wheel, kg (alpha_W = -1/(M omega^2)).
+        wheel_radius: rolling radius R, m.
+        wheel_inertia: polar inertia of one wheel I_w, kg m^2 (I = beta M R^2 / 2 when built
+            from an inertia factor beta, section 5).
+        axle_load: nominal axle load, N (wheel load P0 = axle_load / 2).
+    """
+
+    name: str
+    wheel_mass: float
+    wheel_radius: float
+    wheel_inertia: float
+    axle_load: float
+
+    def __post_init__(self) -> None:
+        check_positive("vehicle.wheel_mass", self.wheel_mass, allow_inf=True)
+        check_range("vehicle.wheel_radius", self.wheel_radius, 0.1, 2.0)
+        check_positive("vehicle.wheel_inertia", self.wheel_inertia, allow_inf=True)
+        check_positive("vehicle.axle_load", self.axle_load)
+
+    @property
+    def wheel_load(self) -> float:
+        """Nominal normal load of one wheel P0, N."""
+        return 0.5 * self.axle_load
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "vehicle.") -> Vehicle:
+        """Build from a mapping with ``wheel_mass``, ``wheel_radius``, ``axle_load`` and either
+        ``wheel_inertia`` (kg m^2) or ``inertia_factor`` (beta); ``name`` optional."""
+        allowed = {"name", "wheel_mass", "wheel_radius", "wheel_inertia", "inertia_factor"}
+        allowed |= {"axle_load", "description"}
+        _reject_unknown(prefix, data, allowed)
+        for key in ("wheel_mass", "wheel_radius", "axle_load"):
+            if key not in data:
+                raise ConfigError(f"{prefix}{key}: missing")
+        mass = check_positive(prefix + "wheel_mass", data["wheel_mass"])
+        radius = check_positive(prefix + "wheel_radius", data["wheel_radius"])
+        if ("wheel_inertia" in data) == ("inertia_factor" in data):
+            raise ConfigError(
+                f"{prefix}wheel_inertia: give exactly one of wheel_inertia or inertia_factor"
+            )
+        if "wheel_inertia" in data:
+            inertia = check_positive(prefix + "wheel_inertia", data["wheel_inertia"])
+        else:
+            beta = check_range(prefix + "inertia_factor", data["inertia_factor"], 0.05, 2.0)
+            inertia = wheel_inertia_from_beta(beta, mass, radius)
+        return cls(
+            name=str(data.get("name", "custom")),
+            wheel_mass=mass,
+            wheel_radius=radius,
+            wheel_inertia=inertia,
+            axle_load=check_positive(prefix + "axle_load", data["axle_load"]),
+        )
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Wheel-rail contact: materials and geometry of the 3D Hertz contact.
+
+    Attributes:
+        wheel_youngs_modulus, rail_youngs_modulus: Pa.
+        wheel_poisson_ratio, rail_poisson_ratio: dimensionless.
+        rail_crown_radius: rail-head transverse radius, m.
+        wheel_transverse_radius: tread transverse radius, m (``inf``: conical tread).
+        half_length: fixed contact half-length a0, m, instead of Hertz (None: Hertz).
+        stiffness: fixed linearised contact stiffness k_H, N/m (None: Hertz).
+        load_exponent: n in a1/a0 = n P1/P0; 0.5 is the paper's eq. (29) (2D Hertz), 1/3
+            would be 3D Hertz.
+    """
+
+    wheel_youngs_modulus: float = 210e9
+    wheel_poisson_ratio: float = 0.3
+    rail_youngs_modulus: float = 210e9
+    rail_poisson_ratio: float = 0.3
+    rail_crown_radius: float = 0.3
+    wheel_transverse_radius: float = math.inf
+    half_length: float | None = None
+    stiffness: float | None = None
+    load_exponent: float = PAPER_2D_EXPONENT
+
+    def __post_init__(self) -> None:
+        check_range("contact.wheel_youngs_modulus", self.wheel_youngs_modulus, 1e9, 1e13)
+        check_range("contact.rail_youngs_modulus", self.rail_youngs_modulus, 1e9, 1e13)
+        check_range("contact.wheel_poisson_ratio", self.wheel_poisson_ratio, 0.0, 0.5)
+        check_range("contact.rail_poisson_ratio", self.rail_poisson_ratio, 0.0, 0.5)
+        check_range("contact.rail_crown_radius", self.rail_crown_radius, 0.01, 10.0)
+        check_positive(
+            "contact.wheel_transverse_radius", self.wheel_transverse_radius, allow_inf=True
+        )
+        if self.half_length is not None:
+            check_range("contact.half_length", self.half_length, 1e-4, 0.05)
+        if self.stiffness is not None:
+            check_range("contact.stiffness", self.stiffness, 1e6, 1e12)
+        check_range("contact.load_exponent", self.load_exponent, 0.0, 1.0)
+
+    @property
+    def e_star(self) -> float:
+        """Contact modulus E*, Pa (Johnson's convention)."""
+        return effective_modulus(
+            self.wheel_youngs_modulus,
+            self.wheel_poisson_ratio,
+            self.rail_youngs_modulus,
+            self.rail_poisson_ratio,
+        )
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "contact.") -> Contact:
+        names = {f.name for f in fields(cls)}
+        _reject_unknown(prefix, data, names)
+        values: dict[str, Any] = {}
+        for key, value in data.items():
+            if value is None and key in ("half_length", "stiffness"):
+                continue
+            if key == "wheel_transverse_radius" and value in ("inf", ".inf", "infinite"):
+                value = math.inf
+            values[key] = _number(prefix + key, value)
+        try:
+            return cls(**values)
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("contact.", prefix, 1)) from None
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Everything the model needs besides the operating state.
+
+    Attributes:
+        vehicle: the wheel.
+        track: rail point receptance model.
+        contact: Hertz contact parameters.
+        regime: inertia coupling (finite, constant creepage, constant tangential load).
+        window: wavelength search window (min, max), m.
+        friction: friction coefficient f for Carter's law (eq. 30) and the sliding check.
+        wear_coefficient: energy wear coefficient k_w, m^3/J.
+        grid_points: wavelengths in the search grid (log-spaced) before local refinement.
+    """
+
+    vehicle: Vehicle
+    track: RailReceptance = field(default_factory=RigidTrack)
+    contact: Contact = field(default_factory=Contact)
+    regime: Regime = Regime.FINITE_INERTIA
+    window: tuple[float, float] = DEFAULT_WINDOW
+    friction: float = 0.3
+    wear_coefficient: float = DEFAULT_WEAR_COEFFICIENT
+    grid_points: int = 256
+
+    def __post_init__(self) -> None:
+        lo, hi = self.window
+        check_range("wavelength_min", lo, 1e-3, 10.0)
+        check_range("wavelength_max", hi, 1e-3, 10.0)
+        if not lo < hi:
+            raise ConfigError(f"wavelength_min: must be below wavelength_max, got {lo} >= {hi}")
+        check_range("friction", self.friction, 0.01, 2.0)
+        check_range("wear_coefficient", self.wear_coefficient, 0.0, 1e-6)
+        if isinstance(self.grid_points, bool) or not isinstance(self.grid_points, int):
+            raise ConfigError(f"grid_points: must be an integer, got {self.grid_points!r}")
+        if not 16 <= self.grid_points <= 10000:
+            raise ConfigError(f"grid_points: must be between 16 and 10000, got {self.grid_points}")
+
+    def with_overrides(self, **changes: Any) -> ModelConfig:
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)

@@ -1,0 +1,316 @@
+"""The whole model for one wheel: contact + wheel + vertical dynamics -> growth -> prediction.
+
+The data path, with the paper's equations:
+
+1. Hertz contact at the wheel load P0: ``a0``, ``k_H`` (3D Hertz; eq. 28's role), ``k_q``
+   (eq. 34), implied width ``w``.
+2. ``zeta = 4 pi a0 / lambda`` (eq. 27), ``omega = 2 pi V / lambda``.
+3. Transient Winkler coefficients ``C_P, C_Omega, D_P, D_Omega`` (eqs. 25-26, 35-39).
+4. Wheel rotation (eqs. 40-44) in the chosen regime -> ``Omega1/P1`` -> ``D1/P1``.
+5. Vertical dynamics ``P1/Delta`` from rail receptance, Hertz spring and wheel mass.
+6. Growth rate ``G = -Re(D1 e^{i zeta/2}/Delta)`` over the wavelength window, its maximum
+   (the critical wavelength) and the growth index ``k_w G/(V w)``.
+
+Every growth quantity is proportional to ``xi0^2`` (``C_P, D_Omega ~ xi0``, ``D_P ~ xi0^2``,
+``C_Omega`` independent of it), so spectra are computed at unit creepage and scaled: the
+creepage sets the rate, not the wavelength.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import creep
+from .contact import hertz_contact, implied_width, transient_coefficients, zeta_of
+from .dynamics import (
+    dimensionless_inertia,
+    dissipation_per_normal_load,
+    normal_load_per_profile,
+    spin_per_normal_load,
+)
+from .growth import find_critical, growth_index, growth_rate, log_grid
+from .params import ModelConfig
+
+FloatArray = NDArray[np.float64]
+
+#: Status of one evaluated state.
+STATUS_OK = "ok"
+STATUS_NO_GROWTH = "no_growth"
+STATUS_SLIDING = "sliding"
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The model's answer for one operating state (SI units; NaN where not defined)."""
+
+    speed_mps: float
+    wheel_load_n: float
+    creepage: float
+    status: str
+    critical_wavelength_m: float
+    critical_frequency_hz: float
+    growth_rate_w_per_m: float
+    growth_index: float
+    grows: bool
+    at_window_edge: bool
+    sliding: bool
+    contact_half_length_m: float
+    contact_stiffness_n_per_m: float
+    contact_width_m: float
+    dimensionless_inertia: float
+    wheel_inertia_kg_m2: float
+    regime: str
+
+    @property
+    def passages_to_double(self) -> float:
+        """Wheel passages that double the amplitude at this growth index (inf if none)."""
+        from .growth import passages_to_double
+
+        return passages_to_double(self.growth_index)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-friendly dict: NaN and infinities become None."""
+        out: dict[str, Any] = {}
+        for key, value in asdict(self).items():
+            if isinstance(value, float) and not math.isfinite(value):
+                value = None
+            out[key] = value
+        doubling = self.passages_to_double
+        out["passages_to_double"] = doubling if math.isfinite(doubling) else None
+        return out
+
+
+@dataclass(frozen=True)
+class BatchPrediction:
+    """Predictions for many states: one array entry per state, same fields as Prediction."""
+
+    speed_mps: FloatArray
+    wheel_load_n: FloatArray
+    creepage: FloatArray
+    status: NDArray[np.str_]
+    critical_wavelength_m: FloatArray
+    critical_frequency_hz: FloatArray
+    growth_rate_w_per_m: FloatArray
+    growth_index: FloatArray
+    grows: NDArray[np.bool_]
+    at_window_edge: NDArray[np.bool_]
+    sliding: NDArray[np.bool_]
+    contact_half_length_m: FloatArray
+    contact_stiffness_n_per_m: FloatArray
+    contact_width_m: FloatArray
+    dimensionless_inertia: FloatArray
+    wheel_inertia_kg_m2: float
+    regime: str
+
+    def __len__(self) -> int:
+        return int(self.speed_mps.shape[0])
+
+    def row(self, i: int) -> Prediction:
+        """The i-th state as a Prediction."""
+        return Prediction(
+            speed_mps=float(self.speed_mps[i]),
+            wheel_load_n=float(self.wheel_load_n[i]),
+            creepage=float(self.creepage[i]),
+            status=str(self.status[i]),
+            critical_wavelength_m=float(self.critical_wavelength_m[i]),
+            critical_frequency_hz=float(self.critical_frequency_hz[i]),
+            growth_rate_w_per_m=float(self.growth_rate_w_per_m[i]),
+            growth_index=float(self.growth_index[i]),
+            grows=bool(self.grows[i]),
+            at_window_edge=bool(self.at_window_edge[i]),
+            sliding=bool(self.sliding[i]),
+            contact_half_length_m=float(self.contact_half_length_m[i]),
+            contact_stiffness_n_per_m=float(self.contact_stiffness_n_per_m[i]),
+            contact_width_m=float(self.contact_width_m[i]),
+            dimensionless_inertia=float(self.dimensionless_inertia[i]),
+            wheel_inertia_kg_m2=self.wheel_inertia_kg_m2,
+            regime=self.regime,
+        )
+
+
+def _as_states(speed: ArrayLike, load: ArrayLike, creepage: ArrayLike) -> tuple[FloatArray, ...]:
+    v, p, xi = np.broadcast_arrays(
+        np.atleast_1d(np.asarray(speed, np.float64)),
+        np.atleast_1d(np.asarray(load, np.float64)),
+        np.atleast_1d(np.asarray(creepage, np.float64)),
+    )
+    if v.ndim != 1:
+        raise ValueError("speed, load and creepage must be scalars or 1-D arrays")
+    for name, arr, positive in (("speed", v, True), ("wheel load", p, True)):
+        bad = ~np.isfinite(arr) | (arr <= 0.0) if positive else ~np.isfinite(arr)
+        if bad.any():
+            raise ValueError(f"{name} must be positive and finite, got {arr[bad][0]!r}")
+    bad_xi = np.isinf(xi) | (np.abs(xi) >= 1.0)
+    if bad_xi.any():
+        raise ValueError(f"creepage must satisfy |xi0| < 1, got {xi[bad_xi][0]!r}")
+    return np.array(v), np.array(p), np.array(xi)
+
+
+class CorrugationModel:
+    """Direct evaluation of the model for one wheel (see module docstring).
+
+    Vectorised: every method takes scalars or 1-D arrays of states; the same numbers come out
+    for a state whether it is evaluated alone or in a batch.
+    """
+
+    def __init__(self, config: ModelConfig) -> None:
+        self.config = config
+        vehicle, contact = config.vehicle, config.contact
+        self.grid: FloatArray = log_grid(config.window, config.grid_points)
+        self._e_star = contact.e_star
+        # 3D Hertz scales exactly as a0 ~ P^(1/3), k_H ~ P^(1/3): evaluate once at 1 N.
+        ref = hertz_contact(
+            1.0,
+            vehicle.wheel_radius,
+            contact.rail_crown_radius,
+            self._e_star,
+            contact.wheel_transverse_radius,
+        )
+        self._a_ref = ref.half_length
+        self._k_ref = ref.stiffness
+
+    # -- contact -------------------------------------------------------------------------
+    def contact_half_length(self, load: ArrayLike) -> FloatArray:
+        """a0 at wheel load ``load`` (N), m: 3D Hertz rolling semi-axis, or the fixed value."""
+        p = np.asarray(load, np.float64)
+        if self.config.contact.half_length is not None:
+            return np.full(p.shape, self.config.contact.half_length)
+        return np.asarray(self._a_ref * np.cbrt(p), np.float64)
+
+    def contact_stiffness(self, load: ArrayLike) -> FloatArray:
+        """Linearised Hertz stiffness k_H = dP/d delta at ``load``, N/m."""
+        p = np.asarray(load, np.float64)
+        if self.config.contact.stiffness is not None:
+            return np.full(p.shape, self.config.contact.stiffness)
+        return np.asarray(self._k_ref * np.cbrt(p), np.float64)
+
+    def contact_width(self, load: ArrayLike) -> FloatArray:
+        """Implied 2D width w = 4 P0 R / (pi E* a0^2), m (model notes section 2)."""
+        p = np.asarray(load, np.float64)
+        a0 = self.contact_half_length(p)
+        return np.asarray(
+            implied_width(1.0, self.config.vehicle.wheel_radius, self._e_star, 1.0) * p / a0**2,
+            np.float64,
+        )
+
+    def saturation_creepage(self, load: ArrayLike) -> FloatArray:
+        """Carter's saturation creepage f a0 / R (full sliding at or beyond it)."""
+        a0 = self.contact_half_length(load)
+        return np.asarray(self.config.friction * a0 / self.config.vehicle.wheel_radius, float)
+
+    # -- braking -> creepage (eq. 30) ----------------------------------------------------
+    def creepage_from_force(self, force: ArrayLike, load: ArrayLike) -> FloatArray:
+        """Creepage for a braking force per wheel (N, traction negative); NaN if sliding."""
+        return creep.carter_creepage(
+            force,
+            load,
+            self.config.friction,
+            self.config.vehicle.wheel_radius,
+            self.contact_half_length(load),
+        )
+
+    def creepage_from_deceleration(self, deceleration: ArrayLike, load: ArrayLike) -> FloatArray:
+        """Creepage for a train deceleration (m/s^2, braking positive); NaN if sliding."""
+        return self.creepage_from_force(creep.force_from_deceleration(deceleration, load), load)
+
+    # -- spectra -------------------------------------------------------------------------
+    def unit_rate(self, speed: ArrayLike, load: ArrayLike, wavelength: ArrayLike) -> FloatArray:
+        """Growth rate G at unit creepage, W/m per unit xi0^2, broadcast over the inputs."""
+        cfg = self.config
+        v = np.asarray(speed, np.float64)
+        p = np.asarray(load, np.float64)
+        lam = np.asarray(wavelength, np.float64)
+        a0 = self.contact_half_length(p)
+        zeta = zeta_of(lam, a0)
+        omega = 2.0 * np.pi * v / lam
+        r = cfg.vehicle.wheel_radius
+        coeffs = transient_coefficients(zeta, 1.0, p, v, r, a0, cfg.contact.load_exponent)
+        spin = spin_per_normal_load(coeffs, omega, cfg.vehicle.wheel_inertia, r, cfg.regime)
+        d1_per_p1 = dissipation_per_normal_load(coeffs, spin)
+        omega_b = np.broadcast_to(omega, d1_per_p1.shape)
+        p1_per_delta = normal_load_per_profile(
+            cfg.track.receptance(np.ascontiguousarray(omega_b)),
+            self.contact_stiffness(p),
+            cfg.vehicle.wheel_mass,
+            omega,
+        )
+        return growth_rate(d1_per_p1 * p1_per_delta, zeta)
+
+    def spectrum(
+        self,
+        speed: ArrayLike,
+        load: ArrayLike,
+        creepage: ArrayLike,
+        wavelengths: ArrayLike | None = None,
+    ) -> FloatArray:
+        """Growth rate G (W/m) for each state (rows) at each wavelength (columns, m)."""
+        v, p, xi = _as_states(speed, load, creepage)
+        lam = self.grid if wavelengths is None else np.asarray(wavelengths, np.float64)
+        unit = self.unit_rate(v[:, None], p[:, None], lam[None, :])
+        return np.asarray(unit * (xi**2)[:, None], np.float64)
+
+    # -- predictions ---------------------------------------------------------------------
+    def predict(self, speed: float, load: float, creepage: float) -> Prediction:
+        """One state: speed V (m/s), wheel load P0 (N), creepage xi0; see predict_batch."""
+        return self.predict_batch(speed, load, creepage).row(0)
+
+    def predict_batch(
+        self, speed: ArrayLike, load: ArrayLike, creepage: ArrayLike
+    ) -> BatchPrediction:
+        """Predictions for many states. ``creepage`` NaN (from a sliding braking force) or at
+        or beyond Carter saturation marks the state as sliding: no prediction."""
+        v, p, xi = _as_states(speed, load, creepage)
+        unit = self.unit_rate(v[:, None], p[:, None], self.grid[None, :])
+
+        def refine(lam: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
+            return self.unit_rate(v[rows], p[rows], lam)
+
+        found = find_critical(self.grid, unit, refine)
+        return self._assemble(v, p, xi, found.wavelength, found.rate, found.at_window_edge)
+
+    def _assemble(
+        self,
+        v: FloatArray,
+        p: FloatArray,
+        xi: FloatArray,
+        unit_wavelength: FloatArray,
+        unit_rate: FloatArray,
+        unit_edge: NDArray[np.bool_],
+    ) -> BatchPrediction:
+        """Scale unit-creepage maxima by xi0^2 and attach the state's contact quantities."""
+        sliding = np.isnan(xi) | (np.abs(xi) >= self.saturation_creepage(p))
+        xi2 = np.where(sliding, np.nan, xi**2)
+        rate = unit_rate * xi2
+        grows = (rate > 0.0) & ~sliding
+        wavelength = np.where(grows, unit_wavelength, np.nan)
+        width = self.contact_width(p)
+        index = np.where(
+            sliding, np.nan, growth_index(rate, self.config.wear_coefficient, v, width)
+        )
+        status = np.where(sliding, STATUS_SLIDING, np.where(grows, STATUS_OK, STATUS_NO_GROWTH))
+        return BatchPrediction(
+            speed_mps=v,
+            wheel_load_n=p,
+            creepage=xi,
+            status=status.astype(np.str_),
+            critical_wavelength_m=wavelength,
+            critical_frequency_hz=v / wavelength,
+            growth_rate_w_per_m=np.where(sliding, np.nan, rate),
+            growth_index=index,
+            grows=grows,
+            at_window_edge=unit_edge & grows,
+            sliding=sliding,
+            contact_half_length_m=self.contact_half_length(p),
+            contact_stiffness_n_per_m=self.contact_stiffness(p),
+            contact_width_m=width,
+            dimensionless_inertia=dimensionless_inertia(
+                self.config.vehicle.wheel_inertia, v, p, self.config.vehicle.wheel_radius
+            ),
+            wheel_inertia_kg_m2=self.config.vehicle.wheel_inertia,
+            regime=self.config.regime.value,
+        )
