@@ -1,1 +1,30 @@
-"""Pure physics of the inertia-coupled corrugation model (Afferrante & Ciavarella)."""
+"""Pure physics of the inertia-coupled corrugation model (Afferrante & Ciavarella).
+
+numpy and scipy only: no ROS, no file formats beyond the measured-receptance CSV.
+
+Typical use::
+
+    from corrugation_monitor.model import CorrugationModel, ModelConfig
+    from corrugation_monitor.presets import load_vehicle, load_track
+
+    vehicle, contact = load_vehicle("case_a")
+    model = CorrugationModel(ModelConfig(vehicle, load_track("default"), contact))
+    answer = model.predict(speed=20.0, load=vehicle.wheel_load, creepage=0.002)
+"""
+
+from .dynamics import Regime
+from .params import ConfigError, Contact, ModelConfig, Vehicle
+from .system import BatchPrediction, CorrugationModel, Prediction
+from .table import TabulatedModel
+
+__all__ = [
+    "BatchPrediction",
+    "ConfigError",
+    "Contact",
+    "CorrugationModel",
+    "ModelConfig",
+    "Prediction",
+    "Regime",
+    "TabulatedModel",
+    "Vehicle",
+]

@@ -265,13 +265,20 @@ class CorrugationModel:
         """Predictions for many states. ``creepage`` NaN (from a sliding braking force) or at
         or beyond Carter saturation marks the state as sliding: no prediction."""
         v, p, xi = _as_states(speed, load, creepage)
+        return self._assemble(v, p, xi, *self.unit_critical(v, p))
+
+    def unit_critical(
+        self, v: FloatArray, p: FloatArray
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """Critical wavelength (NaN if nothing grows), its unit-creepage rate and the
+        window-edge flag, for 1-D arrays of speeds and wheel loads."""
         unit = self.unit_rate(v[:, None], p[:, None], self.grid[None, :])
 
         def refine(lam: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
             return self.unit_rate(v[rows], p[rows], lam)
 
         found = find_critical(self.grid, unit, refine)
-        return self._assemble(v, p, xi, found.wavelength, found.rate, found.at_window_edge)
+        return found.wavelength, found.rate, found.at_window_edge
 
     def _assemble(
         self,

@@ -1,0 +1,278 @@
+"""The input-state logic that the ROS node and the replay tool both call.
+
+Raw sensor values arrive on three channels (speed, braking, axle load) with a time stamp
+(ns; the node's clock at reception live, the bag's log time offline). This module
+
+* scales them to SI (``value * scale``) and refuses bad ones (NaN, infinite, negative where a
+  sign makes no sense, absurdly large), counting each refusal by channel and cause and keeping
+  the last good value;
+* keeps the latest good value of each channel and judges its age against ``max_input_age``;
+* on each good speed value decides whether a prediction can be made from the latest braking
+  and axle-load values (or the nominal fall-backs), and if not, why;
+* maps the braking value to a creepage through the model (Carter, eq. 30) in a batch call,
+  and evaluates the model, in :class:`Monitor`.
+
+Nothing here imports ROS; the node and the replay only move messages in and results out.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .model.system import BatchPrediction, CorrugationModel
+from .model.table import TabulatedModel
+from .settings import BrakingInput, MonitorSettings
+
+
+class Channel(enum.Enum):
+    SPEED = "speed"
+    BRAKING = "braking"
+    AXLE_LOAD = "axle_load"
+
+
+class Rejection(enum.Enum):
+    """Why a raw value was refused."""
+
+    NOT_A_NUMBER = "nan"
+    INFINITE = "infinite"
+    NEGATIVE = "negative"
+    ABSURD = "absurd"
+    WRONG_TYPE = "wrong_type"
+
+
+class Withheld(enum.Enum):
+    """Why a good speed value gave no prediction (``reason`` texts go into diagnostics)."""
+
+    STANDSTILL = "standstill"
+    NO_AXLE_LOAD = "no_axle_load"
+    STALE_AXLE_LOAD = "stale_axle_load"
+    NO_BRAKING = "no_braking"
+    STALE_BRAKING = "stale_braking"
+    SLIDING = "wheel_slide"
+
+
+NS = 1_000_000_000
+
+
+@dataclass
+class Latest:
+    """The latest good value of a channel (SI) and when it came (ns)."""
+
+    value: float
+    stamp_ns: int
+
+
+@dataclass(frozen=True)
+class Request:
+    """The outcome of the input logic for one speed value: a state to evaluate, or a reason.
+
+    ``axle_load``/``braking`` are SI values (braking in the units of the braking mode);
+    ``*_nominal`` say whether the nominal fall-back was used; ``*_age`` are seconds (NaN when
+    nominal).
+    """
+
+    stamp_ns: int
+    speed: float
+    axle_load: float = math.nan
+    braking: float = math.nan
+    axle_load_nominal: bool = False
+    braking_nominal: bool = False
+    axle_load_age: float = math.nan
+    braking_age: float = math.nan
+    withheld: Withheld | None = None
+    detail: str = ""
+
+
+@dataclass
+class InputState:
+    """Latest values, staleness and validity (see module docstring)."""
+
+    settings: MonitorSettings
+    latest: dict[Channel, Latest] = field(default_factory=dict)
+    accepted: Counter[Channel] = field(default_factory=Counter)
+    rejected: Counter[tuple[Channel, Rejection]] = field(default_factory=Counter)
+    last_rejection: tuple[Channel, Rejection, float] | None = None
+
+    def _scale(self, channel: Channel) -> float:
+        s = self.settings
+        return {
+            Channel.SPEED: s.speed_scale,
+            Channel.BRAKING: s.braking_scale,
+            Channel.AXLE_LOAD: s.axle_load_scale,
+        }[channel]
+
+    def check(self, channel: Channel, raw: object) -> tuple[float, Rejection | None]:
+        """Scale ``raw`` to SI and validate it; returns (value, None) or (nan, reason)."""
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            return math.nan, Rejection.WRONG_TYPE
+        value = float(raw) * self._scale(channel)
+        if math.isnan(value):
+            return math.nan, Rejection.NOT_A_NUMBER
+        if math.isinf(value):
+            return math.nan, Rejection.INFINITE
+        s = self.settings
+        if channel is Channel.SPEED:
+            if value < 0.0:
+                return math.nan, Rejection.NEGATIVE
+            if value > s.max_speed:
+                return math.nan, Rejection.ABSURD
+        elif channel is Channel.AXLE_LOAD:
+            if value <= 0.0:  # an unloaded axle is not a measurement of a running train
+                return math.nan, Rejection.NEGATIVE
+            if value > s.max_axle_load:
+                return math.nan, Rejection.ABSURD
+        elif abs(value) > s.max_braking:
+            return math.nan, Rejection.ABSURD
+        return value, None
+
+    def offer(self, channel: Channel, raw: object, stamp_ns: int) -> Rejection | None:
+        """Take a raw value; keep it if good, else count the refusal and keep the old one."""
+        value, why = self.check(channel, raw)
+        if why is not None:
+            self.rejected[(channel, why)] += 1
+            self.last_rejection = (
+                channel,
+                why,
+                float(raw) if isinstance(raw, (int, float)) else math.nan,
+            )
+            return why
+        self.latest[channel] = Latest(value, stamp_ns)
+        self.accepted[channel] += 1
+        return None
+
+    def age(self, channel: Channel, now_ns: int) -> float:
+        """Seconds since the latest good value (inf if none)."""
+        latest = self.latest.get(channel)
+        return math.inf if latest is None else (now_ns - latest.stamp_ns) / NS
+
+    def request(self, stamp_ns: int) -> Request:
+        """Decide, at the time of a good speed value, what can be evaluated."""
+        s = self.settings
+        speed = self.latest[Channel.SPEED].value
+        if speed < s.min_speed:
+            return Request(
+                stamp_ns,
+                speed,
+                withheld=Withheld.STANDSTILL,
+                detail=f"speed {speed:.3g} m/s below min_speed {s.min_speed:g} m/s",
+            )
+        load, load_nominal, load_age, why = self._pick(
+            Channel.AXLE_LOAD, stamp_ns, s.nominal_axle_load if s.nominal_axle_load > 0 else None
+        )
+        if why is not None:
+            kind = Withheld.NO_AXLE_LOAD if why == "missing" else Withheld.STALE_AXLE_LOAD
+            return Request(
+                stamp_ns, speed, withheld=kind, detail=self._why(Channel.AXLE_LOAD, why, load_age)
+            )
+        braking, brake_nominal, brake_age, why = self._pick(
+            Channel.BRAKING, stamp_ns, s.nominal_braking if s.use_nominal_braking else None
+        )
+        if why is not None:
+            kind = Withheld.NO_BRAKING if why == "missing" else Withheld.STALE_BRAKING
+            return Request(
+                stamp_ns,
+                speed,
+                axle_load=load,
+                axle_load_nominal=load_nominal,
+                axle_load_age=load_age,
+                withheld=kind,
+                detail=self._why(Channel.BRAKING, why, brake_age),
+            )
+        return Request(
+            stamp_ns, speed, load, braking, load_nominal, brake_nominal, load_age, brake_age
+        )
+
+    def _pick(
+        self, channel: Channel, now_ns: int, nominal: float | None
+    ) -> tuple[float, bool, float, str | None]:
+        age = self.age(channel, now_ns)
+        if age <= self.settings.max_input_age:
+            return self.latest[channel].value, False, age, None
+        if nominal is not None:
+            return nominal, True, age, None
+        return math.nan, False, age, "missing" if math.isinf(age) else "stale"
+
+    def _why(self, channel: Channel, why: str, age: float) -> str:
+        if why == "missing":
+            return f"no {channel.value} received and no nominal value set"
+        return (
+            f"{channel.value} is stale: {age:.3g} s old > max_input_age "
+            f"{self.settings.max_input_age:g} s, no nominal value set"
+        )
+
+
+def build_evaluator(settings: MonitorSettings) -> CorrugationModel | TabulatedModel:
+    """The model as configured: the table (default) or the direct evaluation."""
+    model = CorrugationModel(settings.model_config())
+    if settings.evaluation == "exact":
+        return model
+    return TabulatedModel(
+        model,
+        speed_range=(
+            max(0.5, min(settings.min_speed, settings.max_speed - 1.0)),
+            settings.max_speed,
+        ),
+        load_range=(2e3, 0.5 * settings.max_axle_load),
+    )
+
+
+@dataclass(frozen=True)
+class Evaluated:
+    """Requests with their predictions (``None`` where withheld)."""
+
+    requests: Sequence[Request]
+    batch: BatchPrediction | None
+    #: index into ``batch`` for each request, -1 where withheld
+    index: NDArray[np.intp]
+
+
+class Monitor:
+    """Input state + evaluator: what the node does per message, and the replay per batch."""
+
+    def __init__(
+        self, settings: MonitorSettings, evaluator: CorrugationModel | TabulatedModel | None = None
+    ) -> None:
+        self.settings = settings
+        self.evaluator = evaluator if evaluator is not None else build_evaluator(settings)
+        self.state = InputState(settings)
+        self.slides = 0
+
+    def on_value(self, channel: Channel, raw: object, stamp_ns: int) -> Request | Rejection | None:
+        """Offer a raw value. A good speed value returns the Request it triggers; a bad value
+        returns its Rejection; a good braking or axle-load value returns None."""
+        why = self.state.offer(channel, raw, stamp_ns)
+        if why is not None:
+            return why
+        if channel is Channel.SPEED:
+            return self.state.request(stamp_ns)
+        return None
+
+    def evaluate(self, requests: Sequence[Request]) -> Evaluated:
+        """Evaluate the requests that are not withheld, in one batch; a braking value beyond
+        adhesion turns a request into a wheel-slide report."""
+        live = [i for i, r in enumerate(requests) if r.withheld is None]
+        index = np.full(len(requests), -1, dtype=np.intp)
+        if not live:
+            return Evaluated(requests, None, index)
+        v = np.array([requests[i].speed for i in live])
+        axle = np.array([requests[i].axle_load for i in live])
+        brk = np.array([requests[i].braking for i in live])
+        wheel = 0.5 * axle
+        mode = self.settings.braking_mode
+        if mode is BrakingInput.CREEPAGE:
+            xi = brk
+        elif mode is BrakingInput.FORCE:
+            xi = self.evaluator.creepage_from_force(brk, wheel)
+        else:
+            xi = self.evaluator.creepage_from_deceleration(brk, wheel)
+        batch = self.evaluator.predict_batch(v, wheel, xi)
+        index[live] = np.arange(len(live))
+        self.slides += int(batch.sliding.sum())
+        return Evaluated(requests, batch, index)

@@ -1,0 +1,125 @@
+"""A precomputed evaluator: unit-creepage growth spectra tabulated over speed and wheel load.
+
+The growth rate is exactly ``xi0^2`` times a unit-creepage spectrum ``S(lambda; V, P0)`` (see
+:mod:`.system`), so a table of ``S`` over a grid of speeds and wheel loads answers any creepage.
+A query interpolates the spectrum bilinearly (in ``V`` and ``log P0``) on the model's own
+wavelength grid, takes its maximum, refines it with a parabola in ``log lambda``, and evaluates the growth rate
+there exactly. Contact
+quantities (``a0``, ``k_H``, width, ``I_ad``) are closed forms and evaluated exactly. States
+outside the table's range fall back to the direct model. The accuracy against the direct
+evaluation is measured by the tests (see ``test/test_table.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .growth import find_critical
+from .system import BatchPrediction, CorrugationModel, Prediction, _as_states
+
+FloatArray = NDArray[np.float64]
+
+
+class TabulatedModel:
+    """Same interface as :class:`CorrugationModel` for predictions, at a fraction of the cost.
+
+    Args:
+        model: the direct model (its configuration and wavelength grid are used).
+        speed_range: (min, max) speeds of the table, m/s.
+        load_range: (min, max) wheel loads of the table, N.
+        speed_step: speed spacing, m/s.
+        load_points: number of log-spaced wheel loads.
+    """
+
+    def __init__(
+        self,
+        model: CorrugationModel,
+        speed_range: tuple[float, float] = (1.0, 120.0),
+        load_range: tuple[float, float] = (10e3, 200e3),
+        speed_step: float = 0.25,
+        load_points: int = 13,
+    ) -> None:
+        self.model = model
+        self.config = model.config
+        self.grid = model.grid
+        lo, hi = speed_range
+        n_v = max(2, int(np.ceil((hi - lo) / speed_step)) + 1)
+        self.speeds: FloatArray = np.linspace(lo, hi, n_v)
+        self.log_loads: FloatArray = np.linspace(
+            np.log(load_range[0]), np.log(load_range[1]), max(2, load_points)
+        )
+        loads = np.exp(self.log_loads)
+        v, p = np.meshgrid(self.speeds, loads, indexing="ij")
+        spectra = np.empty((n_v, loads.size, self.grid.size))
+        for j in range(loads.size):  # one batch per load keeps memory modest
+            spectra[:, j, :] = model.unit_rate(v[:, j, None], p[:, j, None], self.grid[None, :])
+        self.spectra: FloatArray = spectra
+
+    def covers(self, speed: FloatArray, load: FloatArray) -> NDArray[np.bool_]:
+        """True where a state lies inside the table."""
+        logp = np.log(load)
+        return np.asarray(
+            (speed >= self.speeds[0])
+            & (speed <= self.speeds[-1])
+            & (logp >= self.log_loads[0])
+            & (logp <= self.log_loads[-1]),
+            dtype=bool,
+        )
+
+    def unit_spectrum(self, speed: FloatArray, load: FloatArray) -> FloatArray:
+        """Bilinearly interpolated unit-creepage spectra, shape (n, len(grid)); states must be
+        inside the table."""
+        fv = (speed - self.speeds[0]) / (self.speeds[1] - self.speeds[0])
+        fp = (np.log(load) - self.log_loads[0]) / (self.log_loads[1] - self.log_loads[0])
+        iv = np.clip(np.floor(fv).astype(np.intp), 0, self.speeds.size - 2)
+        ip = np.clip(np.floor(fp).astype(np.intp), 0, self.log_loads.size - 2)
+        tv = (fv - iv)[:, None]
+        tp = (fp - ip)[:, None]
+        s = self.spectra
+        return np.asarray(
+            (1 - tv) * ((1 - tp) * s[iv, ip] + tp * s[iv, ip + 1])
+            + tv * ((1 - tp) * s[iv + 1, ip] + tp * s[iv + 1, ip + 1]),
+            np.float64,
+        )
+
+    def predict(self, speed: float, load: float, creepage: float) -> Prediction:
+        return self.predict_batch(speed, load, creepage).row(0)
+
+    def predict_batch(
+        self, speed: ArrayLike, load: ArrayLike, creepage: ArrayLike
+    ) -> BatchPrediction:
+        """As :meth:`CorrugationModel.predict_batch`, from the table where it covers the
+        state, from the direct model elsewhere."""
+        v, p, xi = _as_states(speed, load, creepage)
+        n = v.size
+        lam = np.empty(n)
+        rate = np.empty(n)
+        edge = np.zeros(n, dtype=bool)
+        inside = self.covers(v, p)
+        if inside.any():
+            vi, pi = v[inside], p[inside]
+            found = find_critical(self.grid, self.unit_spectrum(vi, pi), None)
+            # The rate is re-evaluated exactly at the tabulated maximum: at a maximum the
+            # wavelength error enters only to second order.
+            ok = found.grows
+            exact = found.rate.copy()
+            exact[ok] = self.model.unit_rate(vi[ok], pi[ok], found.wavelength[ok])
+            lam[inside], rate[inside], edge[inside] = (
+                found.wavelength,
+                exact,
+                found.at_window_edge,
+            )
+        outside = ~inside
+        if outside.any():
+            lam[outside], rate[outside], edge[outside] = self.model.unit_critical(
+                v[outside], p[outside]
+            )
+        return self.model._assemble(v, p, xi, lam, rate, edge)
+
+    # Direct-model methods the adapters also need.
+    def creepage_from_force(self, force: ArrayLike, load: ArrayLike) -> FloatArray:
+        return self.model.creepage_from_force(force, load)
+
+    def creepage_from_deceleration(self, deceleration: ArrayLike, load: ArrayLike) -> FloatArray:
+        return self.model.creepage_from_deceleration(deceleration, load)

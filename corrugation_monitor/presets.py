@@ -1,0 +1,151 @@
+"""Vehicle and track presets: YAML files in ``config/`` (and files a user gives by path).
+
+Search order for the preset folder: ``$CORRUGATION_MONITOR_CONFIG_DIR``; the installed share
+folder (``<prefix>/share/corrugation_monitor/config``, through the ament index when present,
+else below ``sys.prefix``); the source checkout's ``config/``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
+
+from .model.params import ConfigError, Contact, Vehicle
+from .model.track import RailReceptance, RigidTrack, TableTrack, track_from_mapping
+
+PACKAGE = "corrugation_monitor"
+
+
+def config_dir() -> Path:
+    """The folder holding ``monitor.yaml``, ``vehicles/`` and ``tracks/``."""
+    env = os.environ.get("CORRUGATION_MONITOR_CONFIG_DIR")
+    candidates: list[Path] = [Path(env)] if env else []
+    try:
+        from ament_index_python.packages import (  # type: ignore[import-not-found,unused-ignore]
+            PackageNotFoundError,
+            get_package_share_directory,
+        )
+
+        try:
+            candidates.append(Path(get_package_share_directory(PACKAGE)) / "config")
+        except (PackageNotFoundError, ValueError, LookupError, OSError):
+            pass
+    except ImportError:
+        pass
+    candidates.append(Path(sys.prefix) / "share" / PACKAGE / "config")
+    candidates.append(Path(__file__).resolve().parent.parent / "config")
+    for candidate in candidates:
+        if (candidate / "vehicles").is_dir():
+            return candidate
+    raise ConfigError("cannot find the preset folder (config/); set CORRUGATION_MONITOR_CONFIG_DIR")
+
+
+def load_yaml(path: Path) -> Any:
+    """Parse a YAML file safely; errors name the file."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return YAML(typ="safe", pure=True).load(text)
+    except YAMLError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "invalid YAML"
+        raise ConfigError(f"{path}: not valid YAML: {first}") from None
+
+
+def _preset_names(folder: str, suffix: str = ".yaml") -> list[str]:
+    try:
+        base = config_dir() / folder
+    except ConfigError:
+        return []
+    return sorted(p.stem for p in base.glob(f"*{suffix}"))
+
+
+def vehicle_names() -> list[str]:
+    """Names of the shipped vehicle presets."""
+    return _preset_names("vehicles")
+
+
+def track_names() -> list[str]:
+    """Names of the shipped track presets, plus ``rigid``."""
+    return sorted({"rigid", *_preset_names("tracks")})
+
+
+def _is_path(spec: str) -> bool:
+    return os.sep in spec or "/" in spec or spec.endswith((".yaml", ".yml", ".csv"))
+
+
+def _mapping(data: Any, path: Path, key: str) -> Mapping[str, Any]:
+    if not isinstance(data, Mapping) or key not in data or not isinstance(data[key], Mapping):
+        raise ConfigError(f"{path}: expected a top-level '{key}:' mapping")
+    return data[key]
+
+
+def load_vehicle(spec: str) -> tuple[Vehicle, Contact]:
+    """A vehicle preset by name (``case_a``...) or a YAML file path.
+
+    The file holds ``vehicle:`` (see :meth:`Vehicle.from_mapping`) and optionally
+    ``contact:`` (see :meth:`Contact.from_mapping`).
+    """
+    if _is_path(spec):
+        path = Path(spec)
+    else:
+        path = config_dir() / "vehicles" / f"{spec}.yaml"
+        if not path.is_file():
+            names = ", ".join(vehicle_names()) or "none found"
+            raise ConfigError(f"vehicle: unknown preset {spec!r}; presets: {names}")
+    data = load_yaml(path)
+    unknown = sorted(set(data) - {"vehicle", "contact"}) if isinstance(data, Mapping) else []
+    if unknown:
+        raise ConfigError(f"{path}: {unknown[0]}: unknown section; expected vehicle, contact")
+    try:
+        vehicle = Vehicle.from_mapping(_mapping(data, path, "vehicle"))
+        contact_data = data.get("contact") or {}
+        if not isinstance(contact_data, Mapping):
+            raise ConfigError("contact: must be a mapping")
+        contact = Contact.from_mapping(contact_data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    if vehicle.name == "custom":
+        vehicle = Vehicle(
+            path.stem,
+            vehicle.wheel_mass,
+            vehicle.wheel_radius,
+            vehicle.wheel_inertia,
+            vehicle.axle_load,
+        )
+    return vehicle, contact
+
+
+def load_track(spec: str) -> RailReceptance:
+    """A track by name (``default``, ``rigid``...), YAML file, or measured-receptance CSV."""
+    if spec == "rigid":
+        return RigidTrack()
+    if _is_path(spec):
+        path = Path(spec)
+        if path.suffix == ".csv":
+            try:
+                return TableTrack.from_csv(path)
+            except (OSError, ValueError) as exc:
+                raise ConfigError(f"track: {exc}") from None
+    else:
+        path = config_dir() / "tracks" / f"{spec}.yaml"
+        if not path.is_file():
+            raise ConfigError(
+                f"track: unknown preset {spec!r}; presets: {', '.join(track_names())}"
+            )
+    data = load_yaml(path)
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path}: expected a mapping")
+    try:
+        return track_from_mapping(data, str(path))
+    except ConfigError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise ConfigError(str(exc)) from None

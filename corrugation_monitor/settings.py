@@ -1,0 +1,245 @@
+"""The monitor's parameters: one schema for the ROS node, the replay tool and their YAML file.
+
+The node declares exactly these parameters (with these defaults, ranges and read-only flags);
+the replay tool reads the node's own ROS parameter file (``config/monitor.yaml``) through
+:func:`load_params_file`, so live and offline share one configuration.
+All values are SI: m/s, N, m, s, Hz.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from .model.dynamics import Regime
+from .model.params import ConfigError, ModelConfig, Vehicle
+from .presets import load_track, load_vehicle, load_yaml
+
+NODE_NAME = "corrugation_monitor"
+
+
+class BrakingInput(enum.Enum):
+    """What the ``braking`` topic carries."""
+
+    CREEPAGE = "creepage"  #: steady creepage xi0 (dimensionless, braking positive)
+    FORCE = "force"  #: tangential force per wheel, N (braking positive, traction negative)
+    DECELERATION = "deceleration"  #: train deceleration, m/s^2 (braking positive)
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: name, default, description, optional numeric range, read-only flag."""
+
+    name: str
+    default: bool | int | float | str
+    description: str
+    low: float | None = None
+    high: float | None = None
+    read_only: bool = False
+    choices: tuple[str, ...] = ()
+
+
+_REGIMES = tuple(r.value for r in Regime)
+_BRAKING = tuple(b.value for b in BrakingInput)
+
+PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("vehicle", "case_a", "vehicle preset name or vehicle YAML file"),
+    ParamSpec("track", "default", "track preset name, 'rigid', track YAML or receptance CSV"),
+    ParamSpec("regime", "finite", "wheel inertia coupling", choices=_REGIMES),
+    ParamSpec("wavelength_min", 0.020, "search window lower bound, m", 0.001, 1.0),
+    ParamSpec("wavelength_max", 0.150, "search window upper bound, m", 0.002, 2.0),
+    ParamSpec("friction", 0.3, "friction coefficient for Carter's law", 0.01, 2.0),
+    ParamSpec("wear_coefficient", 5.3e-9 / 7800.0, "energy wear coefficient, m^3/J", 0.0, 1e-6),
+    ParamSpec("wheel_mass", 0.0, "override: unsprung mass per wheel, kg (0: preset)", 0.0, 1e5),
+    ParamSpec("wheel_radius", 0.0, "override: wheel rolling radius, m (0: preset)", 0.0, 2.0),
+    ParamSpec(
+        "wheel_inertia", 0.0, "override: one wheel's polar inertia, kg m^2 (0: preset)", 0.0, 1e5
+    ),
+    ParamSpec("braking_input", "creepage", "meaning of the braking topic", choices=_BRAKING),
+    ParamSpec("speed_scale", 1.0, "speed topic value x scale = m/s (1/3.6 for km/h)", 1e-9, 1e9),
+    ParamSpec("braking_scale", 1.0, "braking topic value x scale = SI", 1e-12, 1e12),
+    ParamSpec("axle_load_scale", 1.0, "axle_load value x scale = N (9806.65 for t)", 1e-9, 1e9),
+    ParamSpec("max_input_age", 1.0, "braking/axle load older than this are stale, s", 0.001, 3600),
+    ParamSpec("min_speed", 1.0, "no prediction below this speed, m/s", 0.0, 100.0),
+    ParamSpec("max_speed", 120.0, "speeds above are refused as absurd, m/s", 1.0, 200.0),
+    ParamSpec("max_axle_load", 400e3, "axle loads above are refused as absurd, N", 1e3, 2e6),
+    ParamSpec("max_creepage", 0.05, "|creepage| above is refused as absurd", 1e-6, 0.5),
+    ParamSpec("max_braking_force", 200e3, "|force| per wheel above is refused, N", 1.0, 2e6),
+    ParamSpec("max_deceleration", 5.0, "|deceleration| above is refused, m/s^2", 0.01, 50.0),
+    ParamSpec(
+        "nominal_axle_load", 0.0, "axle load used when its topic is silent, N (0: none)", 0.0, 2e6
+    ),
+    ParamSpec("use_nominal_braking", False, "use nominal_braking when braking is silent"),
+    ParamSpec(
+        "nominal_braking", 0.0, "braking value (SI, braking_input units) when silent", -2e6, 2e6
+    ),
+    ParamSpec(
+        "diagnostics_rate", 1.0, "diagnostics publication rate, Hz", 0.01, 100.0, read_only=True
+    ),
+    ParamSpec(
+        "evaluation", "table", "'table' (fast, interpolated) or 'exact'", choices=("table", "exact")
+    ),
+    ParamSpec("grid_points", 256, "wavelengths in the search grid", 16, 4096),
+)
+
+PARAMETER_NAMES = tuple(p.name for p in PARAMETERS)
+
+
+@dataclass(frozen=True)
+class MonitorSettings:
+    """Validated parameter values (see :data:`PARAMETERS` for meanings and units)."""
+
+    vehicle: str = "case_a"
+    track: str = "default"
+    regime: str = "finite"
+    wavelength_min: float = 0.020
+    wavelength_max: float = 0.150
+    friction: float = 0.3
+    wear_coefficient: float = 5.3e-9 / 7800.0
+    wheel_mass: float = 0.0
+    wheel_radius: float = 0.0
+    wheel_inertia: float = 0.0
+    braking_input: str = "creepage"
+    speed_scale: float = 1.0
+    braking_scale: float = 1.0
+    axle_load_scale: float = 1.0
+    max_input_age: float = 1.0
+    min_speed: float = 1.0
+    max_speed: float = 120.0
+    max_axle_load: float = 400e3
+    max_creepage: float = 0.05
+    max_braking_force: float = 200e3
+    max_deceleration: float = 5.0
+    nominal_axle_load: float = 0.0
+    use_nominal_braking: bool = False
+    nominal_braking: float = 0.0
+    diagnostics_rate: float = 1.0
+    evaluation: str = "table"
+    grid_points: int = 256
+
+    @property
+    def braking_mode(self) -> BrakingInput:
+        return BrakingInput(self.braking_input)
+
+    @property
+    def max_braking(self) -> float:
+        """Largest accepted |braking| in the units of the braking mode."""
+        return {
+            BrakingInput.CREEPAGE: self.max_creepage,
+            BrakingInput.FORCE: self.max_braking_force,
+            BrakingInput.DECELERATION: self.max_deceleration,
+        }[self.braking_mode]
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> MonitorSettings:
+        """Validate a mapping of parameter values (missing ones take defaults)."""
+        specs = {p.name: p for p in PARAMETERS}
+        unknown = sorted(set(values) - set(specs) - {"use_sim_time"})
+        if unknown:
+            raise ConfigError(f"{unknown[0]}: unknown parameter")
+        checked: dict[str, Any] = {}
+        for spec in PARAMETERS:
+            checked[spec.name] = _check(spec, values.get(spec.name, spec.default))
+        settings = cls(**checked)
+        if not settings.wavelength_min < settings.wavelength_max:
+            raise ConfigError(
+                f"wavelength_min: must be below wavelength_max "
+                f"({settings.wavelength_min} >= {settings.wavelength_max})"
+            )
+        if settings.min_speed >= settings.max_speed:
+            raise ConfigError("min_speed: must be below max_speed")
+        if settings.use_nominal_braking and abs(settings.nominal_braking) > settings.max_braking:
+            raise ConfigError(
+                f"nominal_braking: |{settings.nominal_braking}| exceeds the largest accepted "
+                f"{settings.braking_input} ({settings.max_braking})"
+            )
+        if settings.nominal_axle_load > settings.max_axle_load:
+            raise ConfigError("nominal_axle_load: exceeds max_axle_load")
+        return settings
+
+    def as_parameters(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def model_config(self) -> ModelConfig:
+        """Build (and validate) the model configuration these settings describe."""
+        vehicle, contact = load_vehicle(self.vehicle)
+        if self.wheel_mass or self.wheel_radius or self.wheel_inertia:
+            vehicle = Vehicle(
+                vehicle.name,
+                self.wheel_mass or vehicle.wheel_mass,
+                self.wheel_radius or vehicle.wheel_radius,
+                self.wheel_inertia or vehicle.wheel_inertia,
+                vehicle.axle_load,
+            )
+        return ModelConfig(
+            vehicle=vehicle,
+            track=load_track(self.track),
+            contact=contact,
+            regime=Regime.parse(self.regime),
+            window=(self.wavelength_min, self.wavelength_max),
+            friction=self.friction,
+            wear_coefficient=self.wear_coefficient,
+            grid_points=self.grid_points,
+        )
+
+
+def _check(spec: ParamSpec, value: Any) -> Any:
+    kind = type(spec.default)
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{spec.name}: must be true or false, got {value!r}")
+        return value
+    if kind is str:
+        if not isinstance(value, str) or not value:
+            raise ConfigError(f"{spec.name}: must be a non-empty string, got {value!r}")
+        if spec.choices and value not in spec.choices:
+            raise ConfigError(
+                f"{spec.name}: must be one of {', '.join(spec.choices)}, got {value!r}"
+            )
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{spec.name}: must be a number, got {value!r}")
+    if kind is int and not isinstance(value, int):
+        raise ConfigError(f"{spec.name}: must be an integer, got {value!r}")
+    number = value if kind is int else float(value)
+    if not math.isfinite(number):
+        raise ConfigError(f"{spec.name}: must be finite, got {value!r}")
+    if spec.low is not None and spec.high is not None and not spec.low <= number <= spec.high:
+        raise ConfigError(
+            f"{spec.name}: must be between {spec.low:g} and {spec.high:g}, got {value!r}"
+        )
+    return number
+
+
+def load_params_file(path: Path, node_name: str = NODE_NAME) -> dict[str, Any]:
+    """Parameters for ``node_name`` from a ROS 2 parameter file.
+
+    Accepts the node's own section (``corrugation_monitor:`` or ``/corrugation_monitor:``,
+    possibly under namespaces) and the wildcard ``/**:``; the node's section wins.
+    """
+    data = load_yaml(path)
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path}: expected a mapping of node names to ros__parameters")
+    merged: dict[str, Any] = {}
+    found = False
+    for key in ("/**", "**"):
+        if key in data:
+            merged.update(_ros_parameters(data[key], path, key))
+            found = True
+    for key, section in data.items():
+        if str(key).strip("/").split("/")[-1] == node_name:
+            merged.update(_ros_parameters(section, path, str(key)))
+            found = True
+    if not found:
+        raise ConfigError(f"{path}: no section for node {node_name!r} and no '/**' section")
+    return merged
+
+
+def _ros_parameters(section: Any, path: Path, key: str) -> dict[str, Any]:
+    if not isinstance(section, Mapping) or not isinstance(section.get("ros__parameters"), Mapping):
+        raise ConfigError(f"{path}: {key}: expected a 'ros__parameters:' mapping")
+    return dict(section["ros__parameters"])
