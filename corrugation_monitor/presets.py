@@ -84,7 +84,8 @@ def _is_path(spec: str) -> bool:
 def _mapping(data: Any, path: Path, key: str) -> Mapping[str, Any]:
     if not isinstance(data, Mapping) or key not in data or not isinstance(data[key], Mapping):
         raise ConfigError(f"{path}: expected a top-level '{key}:' mapping")
-    return data[key]
+    section: Mapping[str, Any] = data[key]
+    return section
 
 
 def load_vehicle(spec: str) -> tuple[Vehicle, Contact]:
