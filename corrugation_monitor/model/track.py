@@ -1,0 +1,787 @@
+"""Vertical point receptance of the rail: Timoshenko, Euler-Bernoulli, rigid and measured tracks.
+
+Conventions
+-----------
+* SI units throughout: m, N, kg, s, Pa; angular frequency ``omega`` in rad/s.
+* Time dependence ``exp(+i omega t)``; every response is a complex amplitude.
+* ``alpha_R(omega)`` is the complex amplitude of the rail's DOWNWARD displacement at the load
+  point per unit DOWNWARD harmonic force at that point, in m/N (the sign used by
+  :mod:`corrugation_monitor.model.dynamics`).
+* Damping is hysteretic: a stiffness ``s`` becomes ``s* = s (1 + i eta)``. A passive track then
+  has ``Im(alpha_R) <= 0`` at every frequency (displacement lags force) and, at low frequency,
+  ``alpha_R -> 1/K_static`` with a small negative imaginary part.
+* ``receptance(omega)`` takes ``omega`` of any shape (broadcast, vectorised, no loop over
+  frequencies), requires every value to be finite and ``> 0`` (``ValueError`` otherwise) and
+  returns a complex128 array of the same shape.
+
+Support (both beam models)
+--------------------------
+Continuous two-layer support: rail pad, distributed sleeper mass, ballast. The per-sleeper
+values are smeared over the sleeper spacing ``d``: ``s_p = k_pad/d``, ``s_b = k_ballast/d``,
+``m_s = M_sleeper/d`` (``M_sleeper`` is the mass per rail end, i.e. half a sleeper). The
+dynamic support stiffness per unit length, N/m^2, is::
+
+    K(omega) = s_p* (s_b* - m_s omega^2) / (s_p* + s_b* - m_s omega^2)        (S1)
+
+so ``K(0) = s_p s_b / (s_p + s_b)`` (pad and ballast in series). Discrete-support effects (the
+pinned-pinned resonance near 1 kHz for 0.6 m spacing) are NOT represented.
+
+Timoshenko beam
+---------------
+Rail deflection ``w`` (down positive) and cross-section rotation ``phi``; ``m`` rail mass per
+length, ``rho I = m I / A`` rotary inertia per length, ``S = kappa G* A`` shear stiffness,
+``EI* = E* I``, with ``E* = E (1 + i eta_r)`` and ``G* = G (1 + i eta_r)``. For a point force
+``F exp(i omega t)`` at ``x = 0``::
+
+    -m omega^2 w  - S (w'' - phi') + K(omega) w = F delta(x)                   (T1)
+    -rho I omega^2 phi - EI* phi'' - S (w' - phi) = 0                           (T2)
+
+With ``w(x) = (1/2 pi) int W(k) exp(i k x) dk`` (so ``d/dx -> i k``), writing
+``K' = K(omega) - m omega^2`` and ``B = S - rho I omega^2``::
+
+    [S k^2 + K'] W + i k S Phi = F,    -i k S W + [EI* k^2 + B] Phi = 0         (T3)
+    W(k) = F N(k) / D(k),   N(k) = EI* k^2 + B,
+    D(k) = S EI* k^4 + (EI* K' - S rho I omega^2) k^2 + K' B                    (T4)
+
+``D`` is a quadratic in ``k^2`` with roots ``q1, q2``. ``N/D = O(k^-2)``, so the real-axis
+integral closes in the upper half plane: ``alpha = i sum Res`` at the two poles
+``k_j = +-sqrt(q_j)`` with ``Im k_j > 0`` (the waves ``exp(i k_j |x|)`` decay away from the
+load). With ``q1 q2 = K' B / (S EI*)`` the residue sum simplifies (no ``q1 - q2`` cancellation)
+to the closed form::
+
+    alpha_T = i (EI* k1 k2 - B) / (2 S EI* k1 k2 (k1 + k2))                     (T5)
+
+Euler-Bernoulli beam
+--------------------
+``EI* w'''' + (K(omega) - m omega^2) w = F delta(x)`` (the ``S -> inf``, ``rho I -> 0`` limit of
+T1-T2). With ``k_f^4 = (m omega^2 - K)/EI*`` and ``k_f`` the root with ``-pi/2 < arg k_f <= 0``
+(poles ``-k_f`` and ``i k_f`` in the upper half plane)::
+
+    alpha_EB = -(1 + i) / (4 EI* k_f^3)                                         (E1)
+
+Static limit (undamped, ``omega = 0``): ``alpha_EB = 1/(8 EI beta^3)`` with
+``beta = (K(0)/(4 EI))^(1/4)`` (E2). Shear adds compliance; to first order in ``1/S`` and
+``rho I omega^2`` (expanding T4 in the wavenumber integral)::
+
+    alpha_T / alpha_EB = 1 + 3 EI beta'^2 / (2 S) + rho I omega^2 / (8 EI beta'^2) + ...    (E3)
+
+with ``beta'^4 = K'/(4 EI*)``; for the default track the static shear term is 6.6 %.
+
+Undamped case: with all loss factors zero, real-axis poles exist wherever a wave propagates.
+The code then takes the pole ``-|k| + i0`` (the ``eta -> 0+`` limit of a forward wave). The
+static stiffnesses are evaluated at ``omega = 0``, where no wave propagates, so they are exact.
+
+Measured tracks
+---------------
+:class:`TableTrack` interpolates a measured receptance table (hammer test) linearly in
+frequency on the real and imaginary parts. Real/imag interpolation needs no phase unwrapping
+(fragile on noisy measurements), is exact at the table points and its error is bounded by
+``h^2 max|alpha''| / 8`` per interval; it cannot be used outside the table's range.
+CSV format (see :meth:`TableTrack.from_csv`)::
+
+    # comment lines and blank lines are ignored
+    frequency_hz,real_m_per_n,imag_m_per_n
+    50.0,1.2e-9,-3.4e-10
+    ...
+
+Mapping schema (:func:`track_from_mapping`, YAML-friendly, SI units, all beam keys optional
+with the defaults of :class:`TimoshenkoTrack`)::
+
+    model: timoshenko          # timoshenko | euler_bernoulli | rigid | table
+    rail:
+      youngs_modulus: 210.0e+9     # Pa
+      shear_modulus: 80.77e+9      # Pa            (timoshenko only)
+      mass_per_length: 60.2        # kg/m
+      area: 76.70e-4               # m^2           (timoshenko only)
+      second_moment: 3.04e-5       # m^4
+      shear_coefficient: 0.39      # -             (timoshenko only)
+      loss_factor: 0.02            # -  (applies to E and G)
+    pad:     {stiffness: 300.0e+6, loss_factor: 0.25}   # N/m per rail seat
+    sleeper: {mass: 162.0, spacing: 0.6}                # kg per rail end, m
+    ballast: {stiffness: 50.0e+6, loss_factor: 1.0}     # N/m per sleeper end
+
+    model: table
+    file: example_measured.csv   # relative to the YAML file's directory
+
+    model: rigid                 # no other key
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Final, Protocol, SupportsFloat, TypeGuard, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+_ANALYTIC_RANGE_HZ: Final = (0.0, math.inf)
+CSV_HEADER: Final = ("frequency_hz", "real_m_per_n", "imag_m_per_n")
+
+
+@runtime_checkable
+class RailReceptance(Protocol):
+    """A vertical rail point receptance model (downward displacement per downward force)."""
+
+    @property
+    def name(self) -> str:
+        """Short model name, e.g. ``"timoshenko"``."""
+        ...
+
+    @property
+    def frequency_range_hz(self) -> tuple[float, float]:
+        """Closed range of frequencies (Hz) the model may be evaluated at."""
+        ...
+
+    def receptance(self, omega: FloatArray) -> ComplexArray:
+        """``alpha_R(omega)``, m/N, same shape as ``omega`` (rad/s, finite, > 0)."""
+        ...
+
+
+def _as_omega(omega: ArrayLike) -> FloatArray:
+    """Check that every angular frequency is real, finite and > 0; return it as float64."""
+    raw = np.asarray(omega)
+    if np.iscomplexobj(raw):
+        raise ValueError("omega must be real angular frequencies in rad/s, got complex values")
+    w = np.asarray(raw, dtype=np.float64)
+    bad = ~(np.isfinite(w) & (w > 0.0))
+    if np.any(bad):
+        first = float(w[bad].flat[0])
+        raise ValueError(
+            f"omega must be finite and > 0 rad/s; got {first!r} "
+            f"({int(np.count_nonzero(bad))} of {w.size} values invalid)"
+        )
+    return w
+
+
+# --- validation rules shared by the dataclasses and the mapping schema ---------------------
+
+_POSITIVE: Final = "positive"
+_NON_NEGATIVE: Final = "non_negative"
+_UNIT_INTERVAL: Final = "unit_interval"
+
+_RULE_TEXT: Final = {
+    _POSITIVE: ("a positive finite number", "must be > 0 and finite"),
+    _NON_NEGATIVE: ("a non-negative finite number", "must be >= 0 and finite"),
+    _UNIT_INTERVAL: ("a number in (0, 1]", "must be in (0, 1]"),
+}
+
+#: dataclass field -> rule. Loss factors and the sleeper mass may be zero.
+_FIELD_RULES: Final = {
+    "youngs_modulus": _POSITIVE,
+    "shear_modulus": _POSITIVE,
+    "rail_mass_per_length": _POSITIVE,
+    "rail_area": _POSITIVE,
+    "rail_second_moment": _POSITIVE,
+    "shear_coefficient": _UNIT_INTERVAL,
+    "rail_loss_factor": _NON_NEGATIVE,
+    "pad_stiffness": _POSITIVE,
+    "pad_loss_factor": _NON_NEGATIVE,
+    "sleeper_mass": _NON_NEGATIVE,
+    "sleeper_spacing": _POSITIVE,
+    "ballast_stiffness": _POSITIVE,
+    "ballast_loss_factor": _NON_NEGATIVE,
+}
+
+
+def _is_real_number(value: object) -> TypeGuard[SupportsFloat]:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _satisfies(rule: str, value: float) -> bool:
+    if not math.isfinite(value):
+        return False
+    if rule == _POSITIVE:
+        return value > 0.0
+    if rule == _NON_NEGATIVE:
+        return value >= 0.0
+    return 0.0 < value <= 1.0
+
+
+def _check_fields(obj: object, names: tuple[str, ...]) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        rule = _FIELD_RULES[name]
+        if not _is_real_number(value) or not _satisfies(rule, float(value)):
+            raise ValueError(f"track.{name} must be {_RULE_TEXT[rule][0]}, got {value!r}")
+
+
+# --- support and closed forms -----------------------------------------------------------------
+
+
+def two_layer_support_stiffness(
+    omega: ArrayLike,
+    pad_per_length: complex,
+    sleeper_mass_per_length: float,
+    ballast_per_length: complex,
+) -> ComplexArray:
+    """Dynamic stiffness per unit length of pad + sleeper mass + ballast, eq. (S1), N/m^2.
+
+    ``pad_per_length`` and ``ballast_per_length`` are the complex stiffnesses ``s* = s(1+i eta)``
+    per unit length (N/m^2), ``sleeper_mass_per_length`` in kg/m. ``omega`` may be 0.
+    """
+    w = np.asarray(omega, dtype=np.float64)
+    lower = ballast_per_length - sleeper_mass_per_length * w**2
+    return np.asarray(pad_per_length * lower / (pad_per_length + lower), dtype=np.complex128)
+
+
+def _upper_half_plane_sqrt(q: ComplexArray) -> ComplexArray:
+    """The square root of ``q`` with ``Im > 0``; on the real axis the root ``-|k| + i0``."""
+    r = np.sqrt(q)
+    flip = (r.imag < 0.0) | ((r.imag == 0.0) & (r.real > 0.0))
+    return np.where(flip, -r, r)
+
+
+def _quadratic_roots(
+    a: ComplexArray, b: ComplexArray, c: ComplexArray
+) -> tuple[ComplexArray, ComplexArray]:
+    """Roots of ``a q^2 + b q + c`` without cancellation (the larger root first)."""
+    disc = np.sqrt(b * b - 4.0 * a * c)
+    sign = np.where((np.conj(b) * disc).real >= 0.0, 1.0, -1.0)
+    q1 = -(b + sign * disc) / (2.0 * a)
+    return q1, c / (a * q1)
+
+
+def timoshenko_point_receptance(
+    omega: ArrayLike,
+    bending_stiffness: complex,
+    shear_stiffness: complex,
+    mass_per_length: float,
+    rotary_inertia_per_length: float,
+    foundation_stiffness: ArrayLike,
+) -> ComplexArray:
+    """Point receptance of an infinite Timoshenko beam on a foundation, eq. (T5), m/N.
+
+    ``bending_stiffness`` ``EI*`` (N m^2), ``shear_stiffness`` ``kappa G* A`` (N),
+    ``mass_per_length`` ``m`` (kg/m), ``rotary_inertia_per_length`` ``rho I`` (kg m),
+    ``foundation_stiffness`` ``K(omega)`` (N/m^2, broadcast against ``omega``). ``omega`` may be
+    0 (static limit). The roots of D(k) (T4) are the ``k^2 = q1, q2``.
+    """
+    w = np.asarray(omega, dtype=np.float64)
+    ei = complex(bending_stiffness)
+    s = complex(shear_stiffness)
+    rot = rotary_inertia_per_length * w**2
+    k_dyn = np.asarray(foundation_stiffness, dtype=np.complex128) - mass_per_length * w**2
+    b_shear = s - rot
+    a = np.full(np.broadcast(w, k_dyn).shape, s * ei, dtype=np.complex128)
+    q1, q2 = _quadratic_roots(a, ei * k_dyn - s * rot, k_dyn * b_shear)
+    k1 = _upper_half_plane_sqrt(q1)
+    k2 = _upper_half_plane_sqrt(q2)
+    k1k2 = k1 * k2
+    alpha = 1j * (ei * k1k2 - b_shear) / (2.0 * s * ei * k1k2 * (k1 + k2))
+    return np.asarray(alpha, dtype=np.complex128)
+
+
+def euler_bernoulli_point_receptance(
+    omega: ArrayLike,
+    bending_stiffness: complex,
+    mass_per_length: float,
+    foundation_stiffness: ArrayLike,
+) -> ComplexArray:
+    """Point receptance of an infinite Euler-Bernoulli beam on a foundation, eq. (E1), m/N.
+
+    ``k_f = ((m omega^2 - K)/EI*)^(1/4)`` taken in the sector ``-pi/2 < arg k_f <= 0``.
+    """
+    w = np.asarray(omega, dtype=np.float64)
+    k_dyn = np.asarray(foundation_stiffness, dtype=np.complex128) - mass_per_length * w**2
+    ei = complex(bending_stiffness)
+    root = np.sqrt(np.sqrt(-k_dyn / ei))  # principal: -pi/4 < arg <= pi/4
+    root = np.where(np.angle(root) > 0.0, -1j * root, root)
+    return np.asarray(-(1.0 + 1.0j) / (4.0 * ei * root**3), dtype=np.complex128)
+
+
+# --- beam models ---------------------------------------------------------------------------------
+
+_SUPPORT_FIELDS: Final = (
+    "pad_stiffness",
+    "pad_loss_factor",
+    "sleeper_mass",
+    "sleeper_spacing",
+    "ballast_stiffness",
+    "ballast_loss_factor",
+)
+_EB_FIELDS: Final = (
+    "youngs_modulus",
+    "rail_mass_per_length",
+    "rail_second_moment",
+    "rail_loss_factor",
+    *_SUPPORT_FIELDS,
+)
+_TIMOSHENKO_FIELDS: Final = (*_EB_FIELDS, "shear_modulus", "rail_area", "shear_coefficient")
+
+
+@dataclass(frozen=True)
+class EulerBernoulliTrack:
+    """Infinite Euler-Bernoulli rail on the continuous two-layer support, eqs. (S1), (E1).
+
+    Defaults: UIC60 on a typical ballasted track (Thompson, "Railway Noise and Vibration").
+    Per-sleeper quantities are divided by ``sleeper_spacing`` to get per-length values.
+    """
+
+    youngs_modulus: float = 210.0e9  #: E, Pa
+    rail_mass_per_length: float = 60.2  #: m, kg/m
+    rail_second_moment: float = 3.04e-5  #: I (vertical bending), m^4
+    rail_loss_factor: float = 0.02  #: eta_r, applied to E
+    pad_stiffness: float = 300.0e6  #: k_pad per rail seat, N/m
+    pad_loss_factor: float = 0.25  #: eta_p
+    sleeper_mass: float = 162.0  #: per rail end (half sleeper), kg
+    sleeper_spacing: float = 0.6  #: d, m
+    ballast_stiffness: float = 50.0e6  #: per sleeper end, N/m
+    ballast_loss_factor: float = 1.0  #: eta_b
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first field that is not a valid number."""
+        _check_fields(self, _EB_FIELDS)
+
+    @property
+    def name(self) -> str:
+        return "euler_bernoulli"
+
+    @property
+    def frequency_range_hz(self) -> tuple[float, float]:
+        return _ANALYTIC_RANGE_HZ
+
+    @property
+    def bending_stiffness(self) -> complex:
+        """``EI* = E I (1 + i eta_r)``, N m^2."""
+        return self.youngs_modulus * self.rail_second_moment * (1.0 + 1j * self.rail_loss_factor)
+
+    def support_stiffness(self, omega: ArrayLike) -> ComplexArray:
+        """``K(omega)`` per unit length, eq. (S1), N/m^2 (``omega`` may be 0)."""
+        return _support_of(self, omega)
+
+    def receptance(self, omega: ArrayLike) -> ComplexArray:
+        """``alpha_R(omega)``, eq. (E1), m/N; ``omega`` in rad/s, finite and > 0."""
+        return self._receptance(_as_omega(omega))
+
+    def _receptance(self, w: FloatArray) -> ComplexArray:
+        return euler_bernoulli_point_receptance(
+            w, self.bending_stiffness, self.rail_mass_per_length, self.support_stiffness(w)
+        )
+
+    def static_stiffness(self) -> float:
+        """Undamped ``1/alpha(0) = 8 E I beta^3``, eq. (E2), N/m."""
+        return _static_stiffness(self)
+
+
+@dataclass(frozen=True)
+class TimoshenkoTrack:
+    """Infinite Timoshenko rail on the continuous two-layer support, eqs. (S1), (T1)-(T5).
+
+    Defaults: UIC60 on a typical ballasted track (Thompson, "Railway Noise and Vibration").
+    Per-sleeper quantities are divided by ``sleeper_spacing`` to get per-length values. The
+    rotary inertia per length is ``m I / A`` (density ``m / A``); the rail loss factor applies
+    to both E and G.
+    """
+
+    youngs_modulus: float = 210.0e9  #: E, Pa
+    shear_modulus: float = 80.77e9  #: G, Pa
+    rail_mass_per_length: float = 60.2  #: m, kg/m
+    rail_area: float = 76.70e-4  #: A, m^2
+    rail_second_moment: float = 3.04e-5  #: I (vertical bending), m^4
+    shear_coefficient: float = 0.39  #: kappa (vertical)
+    rail_loss_factor: float = 0.02  #: eta_r, applied to E and G
+    pad_stiffness: float = 300.0e6  #: k_pad per rail seat, N/m
+    pad_loss_factor: float = 0.25  #: eta_p
+    sleeper_mass: float = 162.0  #: per rail end (half sleeper), kg
+    sleeper_spacing: float = 0.6  #: d, m
+    ballast_stiffness: float = 50.0e6  #: per sleeper end, N/m
+    ballast_loss_factor: float = 1.0  #: eta_b
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first field that is not a valid number."""
+        _check_fields(self, _TIMOSHENKO_FIELDS)
+
+    @property
+    def name(self) -> str:
+        return "timoshenko"
+
+    @property
+    def frequency_range_hz(self) -> tuple[float, float]:
+        return _ANALYTIC_RANGE_HZ
+
+    @property
+    def bending_stiffness(self) -> complex:
+        """``EI* = E I (1 + i eta_r)``, N m^2."""
+        return self.youngs_modulus * self.rail_second_moment * (1.0 + 1j * self.rail_loss_factor)
+
+    @property
+    def shear_stiffness(self) -> complex:
+        """``S = kappa G A (1 + i eta_r)``, N."""
+        return (
+            self.shear_coefficient
+            * self.shear_modulus
+            * self.rail_area
+            * (1.0 + 1j * self.rail_loss_factor)
+        )
+
+    @property
+    def rotary_inertia_per_length(self) -> float:
+        """``rho I = m I / A``, kg m."""
+        return self.rail_mass_per_length * self.rail_second_moment / self.rail_area
+
+    def euler_bernoulli(self) -> EulerBernoulliTrack:
+        """The same track with the shear and rotary-inertia terms dropped."""
+        return EulerBernoulliTrack(**{name: getattr(self, name) for name in _EB_FIELDS})
+
+    def support_stiffness(self, omega: ArrayLike) -> ComplexArray:
+        """``K(omega)`` per unit length, eq. (S1), N/m^2 (``omega`` may be 0)."""
+        return _support_of(self, omega)
+
+    def receptance(self, omega: ArrayLike) -> ComplexArray:
+        """``alpha_R(omega)``, eq. (T5), m/N; ``omega`` in rad/s, finite and > 0."""
+        return self._receptance(_as_omega(omega))
+
+    def _receptance(self, w: FloatArray) -> ComplexArray:
+        return timoshenko_point_receptance(
+            w,
+            self.bending_stiffness,
+            self.shear_stiffness,
+            self.rail_mass_per_length,
+            self.rotary_inertia_per_length,
+            self.support_stiffness(w),
+        )
+
+    def static_stiffness(self) -> float:
+        """Undamped ``1/alpha(0)`` from eq. (T5) at ``omega = 0``, N/m (~ E2 over E3)."""
+        return _static_stiffness(self)
+
+
+def _support_of(track: EulerBernoulliTrack | TimoshenkoTrack, omega: ArrayLike) -> ComplexArray:
+    d = track.sleeper_spacing
+    return two_layer_support_stiffness(
+        omega,
+        track.pad_stiffness / d * (1.0 + 1j * track.pad_loss_factor),
+        track.sleeper_mass / d,
+        track.ballast_stiffness / d * (1.0 + 1j * track.ballast_loss_factor),
+    )
+
+
+def _static_stiffness(track: EulerBernoulliTrack | TimoshenkoTrack) -> float:
+    undamped = replace(track, rail_loss_factor=0.0, pad_loss_factor=0.0, ballast_loss_factor=0.0)
+    alpha = undamped._receptance(np.zeros(1))[0]
+    return float(1.0 / alpha.real)
+
+
+# --- rigid and measured tracks -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RigidTrack:
+    """A rail that does not move: ``alpha_R = 0``."""
+
+    @property
+    def name(self) -> str:
+        return "rigid"
+
+    @property
+    def frequency_range_hz(self) -> tuple[float, float]:
+        return _ANALYTIC_RANGE_HZ
+
+    def receptance(self, omega: ArrayLike) -> ComplexArray:
+        """Zeros of the shape of ``omega`` (rad/s, finite, > 0), m/N."""
+        return np.zeros(_as_omega(omega).shape, dtype=np.complex128)
+
+
+class TableTrack:
+    """A measured receptance table, interpolated linearly on the real and imaginary parts.
+
+    ``frequency_hz`` strictly increasing, finite and > 0 (at least 2 points);
+    ``receptance_m_per_n`` complex, finite, same length. Evaluation outside
+    ``[f_min, f_max]`` raises ``ValueError`` (no extrapolation).
+    """
+
+    def __init__(
+        self, frequency_hz: ArrayLike, receptance_m_per_n: ArrayLike, *, source: str = "<arrays>"
+    ) -> None:
+        f = np.array(frequency_hz, dtype=np.float64)
+        alpha = np.array(receptance_m_per_n, dtype=np.complex128)
+        _check_table(f, alpha, source)
+        f.setflags(write=False)
+        alpha.setflags(write=False)
+        self._f = f
+        self._alpha = alpha
+        self.source = source
+
+    @property
+    def name(self) -> str:
+        return "table"
+
+    @property
+    def frequency_range_hz(self) -> tuple[float, float]:
+        return float(self._f[0]), float(self._f[-1])
+
+    @property
+    def frequency_hz(self) -> FloatArray:
+        """The table's frequencies, Hz (read-only)."""
+        return self._f
+
+    @property
+    def receptance_table(self) -> ComplexArray:
+        """The table's receptances, m/N (read-only)."""
+        return self._alpha
+
+    def __repr__(self) -> str:
+        lo, hi = self.frequency_range_hz
+        return f"TableTrack(source={self.source!r}, {self._f.size} rows, {lo:g}..{hi:g} Hz)"
+
+    def receptance(self, omega: ArrayLike) -> ComplexArray:
+        """Interpolated ``alpha_R(omega)``, m/N; ``omega`` in rad/s inside the table range."""
+        f = _as_omega(omega) / (2.0 * math.pi)
+        lo, hi = self.frequency_range_hz
+        slack = 1e-12  # accept f_max that went through 2 pi and back
+        if f.size and (f.min() < lo * (1 - slack) or f.max() > hi * (1 + slack)):
+            raise ValueError(
+                f"{self.source}: requested frequencies {f.min():.6g}..{f.max():.6g} Hz are "
+                f"outside the table's range {lo:.6g}..{hi:.6g} Hz (no extrapolation)"
+            )
+        f = np.clip(f, lo, hi)
+        re = np.interp(f, self._f, self._alpha.real)
+        im = np.interp(f, self._f, self._alpha.imag)
+        return np.asarray(re + 1j * im, dtype=np.complex128)
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> TableTrack:
+        """Read ``frequency_hz,real_m_per_n,imag_m_per_n`` rows (``#`` comments, blank lines ok).
+
+        Every problem raises ``ValueError`` naming the file, the line and the field.
+        """
+        f, alpha = _read_receptance_csv(Path(path))
+        return cls(f, alpha, source=str(path))
+
+    def to_csv(self, path: str | Path, comment: str | None = None) -> None:
+        """Write the table in the format read by :meth:`from_csv` (round-trips exactly)."""
+        lines = [f"# {line}".rstrip() for line in (comment or "").splitlines()]
+        lines.append(",".join(CSV_HEADER))
+        for f, a in zip(self._f, self._alpha, strict=True):
+            lines.append(f"{float(f)!r},{float(a.real)!r},{float(a.imag)!r}")
+        Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _check_table(f: FloatArray, alpha: ComplexArray, source: str) -> None:
+    where = f"TableTrack({source})"
+    if f.ndim != 1 or alpha.shape != f.shape:
+        raise ValueError(
+            f"{where}: frequency_hz and receptance must be 1-D of equal length, "
+            f"got shapes {f.shape} and {alpha.shape}"
+        )
+    if f.size < 2:
+        raise ValueError(f"{where}: need at least 2 rows, got {f.size}")
+    bad_f = ~np.isfinite(f) | (f <= 0.0)
+    if np.any(bad_f):
+        i = int(np.argmax(bad_f))
+        raise ValueError(f"{where}: frequency_hz[{i}] must be finite and > 0, got {float(f[i])!r}")
+    bad_alpha = ~np.isfinite(alpha)
+    if np.any(bad_alpha):
+        i = int(np.argmax(bad_alpha))
+        raise ValueError(f"{where}: receptance[{i}] must be finite, got {complex(alpha[i])!r}")
+    steps = np.diff(f) <= 0.0
+    if np.any(steps):
+        i = int(np.argmax(steps)) + 1
+        raise ValueError(
+            f"{where}: frequency_hz must be strictly increasing, but "
+            f"frequency_hz[{i}] = {float(f[i])!r} <= frequency_hz[{i - 1}] = {float(f[i - 1])!r}"
+        )
+
+
+def _parse_row(text: str, where: str) -> tuple[float, float, float]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != len(CSV_HEADER):
+        raise ValueError(
+            f"{where}: expected {len(CSV_HEADER)} comma-separated fields "
+            f"({','.join(CSV_HEADER)}), got {len(parts)}"
+        )
+    values = []
+    for field_name, part in zip(CSV_HEADER, parts, strict=True):
+        try:
+            value = float(part)
+        except ValueError:
+            raise ValueError(f"{where}: field {field_name}: not a number: {part!r}") from None
+        if not math.isfinite(value):
+            raise ValueError(f"{where}: field {field_name}: must be finite, got {part!r}")
+        values.append(value)
+    return values[0], values[1], values[2]
+
+
+def _read_receptance_csv(path: Path) -> tuple[FloatArray, ComplexArray]:
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    header_seen = False
+    rows: list[tuple[float, float, float]] = []
+    previous_line = 0
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        where = f"{path}:{lineno}"
+        if not header_seen:
+            if tuple(p.strip() for p in line.split(",")) != CSV_HEADER:
+                raise ValueError(
+                    f"{where}: expected header {','.join(CSV_HEADER)!r}, got {line!r}"
+                )
+            header_seen = True
+            continue
+        f, re, im = _parse_row(line, where)
+        if f <= 0.0:
+            raise ValueError(f"{where}: field frequency_hz: must be > 0, got {f!r}")
+        if rows and f <= rows[-1][0]:
+            raise ValueError(
+                f"{where}: field frequency_hz: {f!r} Hz is not greater than {rows[-1][0]!r} Hz "
+                f"on line {previous_line}; frequencies must be strictly increasing"
+            )
+        rows.append((f, re, im))
+        previous_line = lineno
+    if not header_seen:
+        raise ValueError(f"{path}: missing header line {','.join(CSV_HEADER)!r}")
+    if len(rows) < 2:
+        raise ValueError(f"{path}: need at least 2 data rows, found {len(rows)}")
+    table = np.array(rows, dtype=np.float64)
+    return table[:, 0], table[:, 1] + 1j * table[:, 2]
+
+
+# --- mapping (YAML) schema -----------------------------------------------------------------------
+
+#: section -> {key: dataclass field}; the keys used by both beam models.
+_BEAM_SCHEMA: Final = {
+    "rail": {
+        "youngs_modulus": "youngs_modulus",
+        "mass_per_length": "rail_mass_per_length",
+        "second_moment": "rail_second_moment",
+        "loss_factor": "rail_loss_factor",
+    },
+    "pad": {"stiffness": "pad_stiffness", "loss_factor": "pad_loss_factor"},
+    "sleeper": {"mass": "sleeper_mass", "spacing": "sleeper_spacing"},
+    "ballast": {"stiffness": "ballast_stiffness", "loss_factor": "ballast_loss_factor"},
+}
+#: rail keys only the Timoshenko model uses.
+_TIMOSHENKO_RAIL_KEYS: Final = {
+    "shear_modulus": "shear_modulus",
+    "area": "rail_area",
+    "shear_coefficient": "shear_coefficient",
+}
+MODELS: Final = ("timoshenko", "euler_bernoulli", "rigid", "table")
+
+
+class _Fields:
+    """Prefixes error messages with ``"<source>: <path>: "``."""
+
+    def __init__(self, source: str, prefix: str) -> None:
+        self.source = source
+        self.prefix = prefix
+
+    def error(self, path: str, text: str) -> ValueError:
+        full = f"{self.prefix}.{path}" if path else self.prefix
+        return ValueError(f"{self.source}: {full}: {text}")
+
+    def mapping(self, value: object, path: str) -> Mapping[str, object]:
+        if not isinstance(value, Mapping):
+            raise self.error(path, f"must be a mapping, got {type(value).__name__}")
+        for key in value:
+            if not isinstance(key, str):
+                raise self.error(path, f"keys must be strings, got {key!r}")
+        return value
+
+    def only_keys(
+        self, mapping: Mapping[str, object], allowed: tuple[str, ...], path: str
+    ) -> None:
+        for key in mapping:
+            if key not in allowed:
+                sub = f"{path}.{key}" if path else key
+                raise self.error(sub, f"unknown key; expected one of {', '.join(allowed)}")
+
+    def number(self, value: object, path: str, rule: str) -> float:
+        if not _is_real_number(value):
+            hint = " (write exponents like 3.0e+8 so every YAML loader reads a number)"
+            shown = f"{type(value).__name__} {value!r}"
+            raise self.error(
+                path, f"must be a number, got {shown}{hint if isinstance(value, str) else ''}"
+            )
+        number = float(value)
+        if not _satisfies(rule, number):
+            raise self.error(path, f"{_RULE_TEXT[rule][1]}, got {value!r}")
+        return number
+
+
+def track_from_mapping(
+    d: Mapping[str, object],
+    source: str,
+    base_dir: str | Path | None = None,
+    prefix: str = "track",
+) -> RailReceptance:
+    """Build a track model from a YAML-style mapping (schema in the module docstring).
+
+    ``source`` names the mapping in error messages (e.g. the YAML file); ``base_dir`` is where
+    a table's ``file`` is looked up (default: the directory of ``source``); ``prefix`` is the
+    field path of ``d`` itself. Every problem raises ``ValueError`` as
+    ``"<source>: <prefix>.<path>: <what is wrong>"``, e.g.
+    ``"default.yaml: track.pad.stiffness: must be > 0 and finite, got -3"``.
+    """
+    fields = _Fields(source, prefix)
+    top = fields.mapping(d, "")
+    if "model" not in top:
+        raise fields.error("model", f"missing; expected one of {', '.join(MODELS)}")
+    model = top["model"]
+    if model not in MODELS:
+        raise fields.error(
+            "model", f"unknown model {model!r}; expected one of {', '.join(MODELS)}"
+        )
+    if model == "rigid":
+        fields.only_keys(top, ("model",), "")
+        return RigidTrack()
+    if model == "table":
+        return _table_from_mapping(top, fields, base_dir)
+    fields.only_keys(top, ("model", *_BEAM_SCHEMA), "")
+    kwargs = _beam_kwargs(top, fields, timoshenko=model == "timoshenko")
+    return TimoshenkoTrack(**kwargs) if model == "timoshenko" else EulerBernoulliTrack(**kwargs)
+
+
+def _beam_kwargs(
+    top: Mapping[str, object], fields: _Fields, *, timoshenko: bool
+) -> dict[str, float]:
+    kwargs: dict[str, float] = {}
+    for section, keys in _BEAM_SCHEMA.items():
+        if section not in top:
+            continue
+        allowed = {**keys, **_TIMOSHENKO_RAIL_KEYS} if timoshenko and section == "rail" else keys
+        body = fields.mapping(top[section], section)
+        for key, value in body.items():
+            path = f"{section}.{key}"
+            if key not in allowed:
+                if section == "rail" and key in _TIMOSHENKO_RAIL_KEYS:
+                    raise fields.error(path, "only used by model 'timoshenko'; remove it")
+                raise fields.error(path, f"unknown key; expected one of {', '.join(allowed)}")
+            name = allowed[key]
+            kwargs[name] = fields.number(value, path, _FIELD_RULES[name])
+    return kwargs
+
+
+def _table_from_mapping(
+    top: Mapping[str, object], fields: _Fields, base_dir: str | Path | None
+) -> TableTrack:
+    fields.only_keys(top, ("model", "file"), "")
+    name = top.get("file")
+    if not isinstance(name, str) or not name.strip():
+        raise fields.error("file", f"must be a non-empty path string, got {name!r}")
+    root = Path(base_dir) if base_dir is not None else Path(fields.source).parent
+    path = Path(name) if Path(name).is_absolute() else root / name
+    if not path.is_file():
+        raise fields.error("file", f"no such file: {path}")
+    try:
+        return TableTrack.from_csv(path)
+    except ValueError as exc:
+        raise fields.error("file", str(exc)) from None
