@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .model.params import ConfigError
 from .model.system import BatchPrediction, CorrugationModel
 from .model.table import TabulatedModel
 from .settings import BrakingInput, MonitorSettings
@@ -210,7 +211,19 @@ class InputState:
 
 def build_evaluator(settings: MonitorSettings) -> CorrugationModel | TabulatedModel:
     """The model as configured: the table (default) or the direct evaluation."""
-    model = CorrugationModel(settings.model_config())
+    config = settings.model_config()
+    lo_hz, hi_hz = config.track.frequency_range_hz
+    need_lo = settings.min_speed / settings.wavelength_max
+    need_hi = settings.max_speed / settings.wavelength_min
+    if need_lo < lo_hz or need_hi > hi_hz:
+        raise ConfigError(
+            f"track: {config.track.name} covers {lo_hz:g}-{hi_hz:g} Hz, but speeds "
+            f"{settings.min_speed:g}-{settings.max_speed:g} m/s over wavelengths "
+            f"{settings.wavelength_min:g}-{settings.wavelength_max:g} m need "
+            f"{need_lo:.3g}-{need_hi:.3g} Hz; raise min_speed, lower max_speed or narrow "
+            "the wavelength window"
+        )
+    model = CorrugationModel(config)
     if settings.evaluation == "exact":
         return model
     return TabulatedModel(
