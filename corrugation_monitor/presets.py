@@ -105,8 +105,9 @@ def load_vehicle(spec: str) -> tuple[Vehicle, Contact]:
     unknown = sorted(set(data) - {"vehicle", "contact"}) if isinstance(data, Mapping) else []
     if unknown:
         raise ConfigError(f"{path}: {unknown[0]}: unknown section; expected vehicle, contact")
+    section = _mapping(data, path, "vehicle")  # its message names the file already
     try:
-        vehicle = Vehicle.from_mapping(_mapping(data, path, "vehicle"))
+        vehicle = Vehicle.from_mapping(section)
         contact_data = data.get("contact") or {}
         if not isinstance(contact_data, Mapping):
             raise ConfigError("contact: must be a mapping")
