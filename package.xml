@@ -1,0 +1,34 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>corrugation_monitor</name>
+  <version>0.1.0</version>
+  <description>
+    Predicts which short-pitch rail corrugation wavelength the current running
+    conditions (vehicle, speed, axle load, creepage, track) promote, using an
+    inertia-coupled wheel/rail wear model, and publishes the prediction and its
+    growth rate as a ROS 2 node. Also ships command-line tools for one-off
+    predictions, growth maps over speed, and offline replay of recorded bags.
+  </description>
+  <maintainer email="maintainers@corrugation-monitor.dev">corrugation_monitor maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- rosbags is not packaged by Debian/Ubuntu; this rosdep key installs it with pip.
+       The version the project is tested with is pinned in requirements/runtime.txt. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+  <!-- test/conftest.py takes a ROS_DOMAIN_ID per test run from it -->
+  <test_depend>domain_coordinator</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
