@@ -55,8 +55,20 @@ def load_yaml(path: Path) -> Any:
     try:
         return YAML(typ="safe", pure=True).load(text)
     except YAMLError as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "invalid YAML"
-        raise ConfigError(f"{path}: not valid YAML: {first}") from None
+        raise ConfigError(f"{path}: not valid YAML: {_yaml_problem(exc)}") from None
+
+
+def _yaml_problem(exc: YAMLError) -> str:
+    """One line saying what is wrong and where (1-based line and column)."""
+    problem = getattr(exc, "problem", None)
+    mark = getattr(exc, "problem_mark", None)
+    if isinstance(problem, str) and problem.strip():
+        where = ""
+        if mark is not None and hasattr(mark, "line") and hasattr(mark, "column"):
+            where = f" (line {mark.line + 1}, column {mark.column + 1})"
+        return " ".join(problem.split()) + where
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else "invalid YAML"
 
 
 def _preset_names(folder: str, suffix: str = ".yaml") -> list[str]:

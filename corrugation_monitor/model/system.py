@@ -144,10 +144,10 @@ def _as_states(speed: ArrayLike, load: ArrayLike, creepage: ArrayLike) -> tuple[
     for name, arr, positive in (("speed", v, True), ("wheel load", p, True)):
         bad = ~np.isfinite(arr) | (arr <= 0.0) if positive else ~np.isfinite(arr)
         if bad.any():
-            raise ValueError(f"{name} must be positive and finite, got {arr[bad][0]!r}")
+            raise ValueError(f"{name} must be positive and finite, got {float(arr[bad][0])!r}")
     bad_xi = np.isinf(xi) | (np.abs(xi) >= 1.0)
     if bad_xi.any():
-        raise ValueError(f"creepage must satisfy |xi0| < 1, got {xi[bad_xi][0]!r}")
+        raise ValueError(f"creepage must satisfy |xi0| < 1, got {float(xi[bad_xi][0])!r}")
     return np.array(v), np.array(p), np.array(xi)
 
 
