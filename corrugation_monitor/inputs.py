@@ -157,12 +157,15 @@ class InputState:
         """Decide, at the time of a good speed value, what can be evaluated."""
         s = self.settings
         speed = self.latest[Channel.SPEED].value
-        if speed < s.min_speed:
+        # A wheel at 0 m/s does not roll (and the model refuses V = 0), even with min_speed 0.
+        if speed < s.min_speed or speed <= 0.0:
             return Request(
                 stamp_ns,
                 speed,
                 withheld=Withheld.STANDSTILL,
-                detail=f"speed {speed:.3g} m/s below min_speed {s.min_speed:g} m/s",
+                detail=f"speed {speed:.3g} m/s below min_speed {s.min_speed:g} m/s"
+                if speed < s.min_speed
+                else f"speed {speed:.3g} m/s: the wheel is not rolling",
             )
         load, load_nominal, load_age, why = self._pick(
             Channel.AXLE_LOAD, stamp_ns, s.nominal_axle_load if s.nominal_axle_load > 0 else None
