@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
-from scipy.special import ellipe, ellipk
+from scipy.special import ellipk, elliprd
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -69,10 +69,13 @@ def _elliptic_shape(curv_x: float, curv_y: float) -> tuple[float, bool]:
         return 0.0, True
 
     def ratio(m: float) -> float:
-        k, e = float(ellipk(m)), float(ellipe(m))
-        return (e / (1.0 - m) - k) / (k - e) - target
+        # B/A = (E/(1-m) - K) / (K - E), written with Carlson's R_D (K - E = m R_D(0,1-m,1)/3,
+        # E/(1-m) - K = m R_D(0,1,1-m)/3) so that no difference of nearly equal numbers is
+        # formed: the Legendre form loses all its digits as m -> 0 (it is noise below m ~ 1e-8
+        # and wrongly above 1 at m = 1e-14, which left nearly circular contacts unbracketed).
+        return float(elliprd(0.0, 1.0, 1.0 - m) / elliprd(0.0, 1.0 - m, 1.0)) - target
 
-    m = float(brentq(ratio, 1e-14, 1.0 - 1e-15, xtol=1e-15, rtol=1e-14, maxiter=500))
+    m = float(brentq(ratio, 0.0, 1.0 - 1e-15, xtol=1e-15, rtol=1e-14, maxiter=500))
     # The major semi-axis lies along the direction of the SMALLER relative curvature.
     return m, curv_x <= curv_y
 
@@ -108,9 +111,10 @@ def hertz_contact(
         radius = (3.0 * load / (8.0 * e_star * curv_x)) ** (1.0 / 3.0)
         approach = radius**2 * 2.0 * curv_x
         return HertzContact(radius, radius, approach, 1.5 * load / approach)
-    k, e = float(ellipk(m)), float(ellipe(m))
+    k = float(ellipk(m))
+    k_minus_e_over_m = float(elliprd(0.0, 1.0 - m, 1.0)) / 3.0  # (K - E)/m without cancellation
     a_curv = min(curv_x, curv_y)  # curvature along the major semi-axis
-    major = (3.0 * load * (k - e) / (2.0 * math.pi * m * e_star * a_curv)) ** (1.0 / 3.0)
+    major = (3.0 * load * k_minus_e_over_m / (2.0 * math.pi * e_star * a_curv)) ** (1.0 / 3.0)
     minor = major * math.sqrt(1.0 - m)
     p0 = 3.0 * load / (2.0 * math.pi * major * minor)
     approach = p0 * minor * k / e_star
@@ -138,7 +142,7 @@ def zeta_of(wavelength: ArrayLike, half_length: ArrayLike) -> FloatArray:
 def g_function(zeta: ArrayLike) -> ComplexArray:
     """``g(zeta) = (1 - exp(-i zeta))/zeta - i``, the brace of eqs. (25) and (37).
 
-    Uses a series for small zeta (g -> -i zeta/2 - zeta^2/6 + ...) to avoid cancellation.
+    Uses a series for small zeta (g = zeta/2 - i zeta^2/6 - ...) to avoid cancellation.
     """
     z = np.asarray(zeta, dtype=np.float64)
     out = np.empty(z.shape, dtype=np.complex128)
