@@ -1,0 +1,186 @@
+# corrugation_monitor: developer entry points (see docs/setup.md).
+#
+#   make demo    set everything up from nothing, then run the demo
+#   make test    set everything up from nothing, lint, then run the test suite
+#
+# "Set up" means: a venv in .venv/ with the pinned requirements/*.txt, then a
+# `colcon build --symlink-install` of this package into build/ install/ log/,
+# so every executable is in install/corrugation_monitor/lib/corrugation_monitor/
+# and found through the ament index, exactly where `ros2 run` looks.
+# Stamps in .stamps/ keep a second run from redoing any of it.
+#
+# Other targets: lint, format, pytest, bench, build, venv, env, shell, lock, clean,
+# distclean; `make help` lists them.
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DELETE_ON_ERROR:
+.SUFFIXES:
+MAKEFLAGS += --no-builtin-rules
+.DEFAULT_GOAL := help
+
+PKG     := corrugation_monitor
+PYTHON  ?= python3
+ROOT    := $(CURDIR)
+VENV    := $(ROOT)/.venv
+VPY     := $(VENV)/bin/python
+STAMPS  := $(ROOT)/.stamps
+PREFIX  := $(ROOT)/install/$(PKG)
+LIBEXEC := $(PREFIX)/lib/$(PKG)
+
+# ----------------------------------------------------------------------------
+# The demo: one line, change it here.
+DEMO_CMD = $(LIBEXEC)/predict --vehicle case_a --speed 20 --axle-load 100000 --creepage 0.002
+# ----------------------------------------------------------------------------
+
+PYTEST_ARGS ?=
+
+# X.Y of the interpreter the venv is made from (for the install's site-packages).
+PYVER := $(shell $(PYTHON) -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null)
+
+# The environment every tool runs in. Values are replaced, not appended to, so a
+# sourced /opt/ros or a stray PYTHONPATH cannot leak in.
+#  - PYTHONPATH: with --symlink-install colcon runs `setup.py develop`, which makes
+#    build/<pkg> (egg-info + a symlink to the sources) the importable location;
+#    the install's site-packages comes second, as colcon's own setup.sh orders it.
+#  - AMENT_PREFIX_PATH: our install prefix, then the venv, which holds the ament
+#    index of the ROS wheels (share/ament_index).
+#  - _ROS_WHEELS_BOOTSTRAP_COMPLETE is dropped so the wheels' .pth re-exec sets
+#    LD_LIBRARY_PATH for *this* venv even when make is started from another one.
+ENV_PATH               = $(VENV)/bin:$$PATH
+ENV_AMENT_PREFIX_PATH  = $(PREFIX):$(VENV)
+ENV_PYTHONPATH         = $(ROOT)/build/$(PKG):$(PREFIX)/lib/python$(PYVER)/site-packages
+ENV_DISCOVERY_RANGE    = LOCALHOST
+ENV_ROS_LOG_DIR        = $(ROOT)/log/ros
+ENV_MPLBACKEND         = Agg
+
+RUN_ENV = env -u _ROS_WHEELS_BOOTSTRAP_COMPLETE \
+	PATH="$(ENV_PATH)" \
+	AMENT_PREFIX_PATH="$(ENV_AMENT_PREFIX_PATH)" \
+	PYTHONPATH="$(ENV_PYTHONPATH)" \
+	ROS_AUTOMATIC_DISCOVERY_RANGE=$(ENV_DISCOVERY_RANGE) \
+	ROS_LOG_DIR="$(ENV_ROS_LOG_DIR)" \
+	MPLBACKEND=$(ENV_MPLBACKEND)
+
+# Tests additionally insist that the colcon install is present (no skipping).
+TEST_ENV = $(RUN_ENV) CORRUGATION_REQUIRE_INSTALL=1
+
+VENV_STAMP  := $(STAMPS)/venv
+BUILD_STAMP := $(STAMPS)/build
+
+# A stamp is only as good as what it stands for: forget it when that is gone.
+ifeq ($(wildcard $(VPY)),)
+  $(shell rm -f $(VENV_STAMP))
+endif
+ifeq ($(wildcard $(ROOT)/build/$(PKG)/$(PKG).egg-info $(PREFIX)/share/ament_index/resource_index/packages/$(PKG)),)
+  $(shell rm -f $(BUILD_STAMP))
+endif
+
+# What the colcon build installs or links. Python sources are symlinked, so
+# editing them needs no rebuild; new or removed data files and entry points do.
+# Directories are listed too, so that adding or deleting a file triggers a build.
+BUILD_INPUTS := setup.py setup.cfg package.xml $(wildcard resource/*) \
+	$(shell find config bags 2>/dev/null)
+
+.PHONY: help demo test lint format pytest bench build venv env shell lock clean distclean FORCE
+
+help:
+	@echo "make demo       set up (venv, colcon build) and run: $(notdir $(firstword $(DEMO_CMD))) ..."
+	@echo "make test       set up, lint, then run pytest on test/"
+	@echo "make lint       ruff check, ruff format --check, mypy (pure modules)"
+	@echo "make format     ruff fixes and formatting; FILES=\"a.py b.py\" to limit it to yours"
+	@echo "make pytest     only the tests (PYTEST_ARGS=\"-k name\" to select)"
+	@echo "make bench      run every bench/*.py"
+	@echo "make build      venv + colcon build --symlink-install"
+	@echo "make env        print the environment as shell exports: eval \"\$$(make -s env)\""
+	@echo "make shell      a shell with that environment"
+	@echo "make lock       re-resolve requirements/*.in into the pinned requirements/*.txt"
+	@echo "make clean      remove build/ install/ log/ .stamps/ and tool caches (distclean: also .venv/)"
+
+demo: $(BUILD_STAMP)
+	$(RUN_ENV) $(DEMO_CMD)
+
+test: lint pytest
+
+pytest: $(BUILD_STAMP)
+	$(TEST_ENV) pytest $(PYTEST_ARGS)
+
+lint: $(VENV_STAMP)
+	$(RUN_ENV) ruff check .
+	$(RUN_ENV) ruff format --check .
+	$(RUN_ENV) mypy
+
+# Fix what ruff can. The tree is shared: pass your own files, FILES="a.py b.py".
+FILES ?= .
+format: $(VENV_STAMP)
+	$(RUN_ENV) ruff check --fix $(FILES)
+	$(RUN_ENV) ruff format $(FILES)
+
+bench: $(BUILD_STAMP)
+	@shopt -s nullglob; scripts=(bench/*.py); \
+	if [ $${#scripts[@]} -eq 0 ]; then echo "no benchmarks in bench/ yet"; exit 0; fi; \
+	for script in "$${scripts[@]}"; do \
+		echo "==> $$script"; \
+		$(RUN_ENV) python "$$script"; \
+	done
+
+build: $(BUILD_STAMP)
+
+venv: $(VENV_STAMP)
+
+# Identity of the base interpreter; rewritten only when it changes, so that
+# switching PYTHON= rebuilds the venv and nothing else does.
+$(STAMPS)/python-id: FORCE
+	@mkdir -p $(STAMPS)
+	@id="$$($(PYTHON) -c 'import sys; print(sys.executable, ".".join(map(str, sys.version_info[:3])))' 2>/dev/null)" \
+		|| { echo "error: PYTHON=$(PYTHON) cannot be run; install Python 3.10 to 3.13 or pass PYTHON=/path/to/python3" >&2; exit 1; }; \
+	$(PYTHON) -c 'import sys; sys.exit(0 if (3, 10) <= sys.version_info[:2] <= (3, 13) else 1)' \
+		|| { echo "error: $$id is not Python 3.10 to 3.13 (ROS 2 Jazzy wheels); pass PYTHON=python3.11 or similar" >&2; exit 1; }; \
+	if [ ! -f $@ ] || [ "$$(cat $@)" != "$$id" ]; then echo "$$id" > $@; fi
+
+$(VENV_STAMP): $(STAMPS)/python-id requirements/runtime.txt requirements/dev.txt
+	@echo "==> creating $(VENV) ($$(cat $(STAMPS)/python-id)) with the pinned requirements"
+	$(PYTHON) -m venv --clear $(VENV)
+	$(VPY) -m pip install --no-input --require-virtualenv --disable-pip-version-check \
+		-r requirements/dev.txt \
+		|| { echo "error: the pinned requirements do not install with $$(cat $(STAMPS)/python-id)." \
+			"The locks are made for CPython 3.11 (they also install on 3.12 and 3.13, not on 3.10):" \
+			"use one of those, or re-lock with \`make lock PYTHON=...\`" >&2; exit 1; }
+	$(VPY) -m pip check
+	@touch $@
+
+# Data files are symlinked one by one: drop the old links so that deleted
+# presets do not linger in share/.
+$(BUILD_STAMP): $(VENV_STAMP) $(BUILD_INPUTS)
+	@echo "==> colcon build --symlink-install $(PKG)"
+	rm -rf $(PREFIX)/share/$(PKG)/config $(PREFIX)/share/$(PKG)/bags
+	env -u _ROS_WHEELS_BOOTSTRAP_COMPLETE -u PYTHONPATH \
+		AMENT_PREFIX_PATH="$(VENV)" COLCON_HOME="$(ROOT)/build/.colcon_home" \
+		$(VENV)/bin/colcon --log-base log build --symlink-install \
+		--base-paths . --build-base build --install-base install
+	@touch $@
+
+env:
+	@$(MAKE) --no-print-directory -s build >&2
+	@echo 'unset _ROS_WHEELS_BOOTSTRAP_COMPLETE'
+	@echo 'export PATH="$(VENV)/bin:$(LIBEXEC):$$PATH"'
+	@echo 'export AMENT_PREFIX_PATH="$(ENV_AMENT_PREFIX_PATH)"'
+	@echo 'export PYTHONPATH="$(ENV_PYTHONPATH)"'
+	@echo 'export ROS_AUTOMATIC_DISCOVERY_RANGE=$(ENV_DISCOVERY_RANGE)'
+	@echo 'export ROS_LOG_DIR="$(ENV_ROS_LOG_DIR)"'
+	@echo 'export MPLBACKEND=$(ENV_MPLBACKEND)'
+
+shell: $(BUILD_STAMP)
+	@echo "corrugation_monitor environment; the tools ($(notdir $(wildcard $(LIBEXEC)/*))) are on PATH. exit to leave."
+	@$(RUN_ENV) PATH="$(VENV)/bin:$(LIBEXEC):$$PATH" $${SHELL:-/bin/bash} -i
+
+lock:
+	$(PYTHON) requirements/lock.py
+
+clean:
+	rm -rf build install log $(STAMPS) .pytest_cache .mypy_cache .ruff_cache
+
+distclean: clean
+	rm -rf $(VENV)
+
+FORCE:
