@@ -139,17 +139,26 @@ def zeta_of(wavelength: ArrayLike, half_length: ArrayLike) -> FloatArray:
     return np.asarray(4.0 * np.pi * np.asarray(half_length) / np.asarray(wavelength), float)
 
 
+_G_SERIES_SWITCH = 0.25
+_G_SERIES_TERMS = 16
+
+
 def g_function(zeta: ArrayLike) -> ComplexArray:
     """``g(zeta) = (1 - exp(-i zeta))/zeta - i``, the brace of eqs. (25) and (37).
 
-    Uses a series for small zeta (g = zeta/2 - i zeta^2/6 - ...) to avoid cancellation.
+    Below ``|zeta| = 0.25`` it sums the series ``g = -sum_{n>=2} (-i)^n zeta^(n-1) / n!``
+    (``zeta/2 - i zeta^2/6 - zeta^3/24 + ...``) to 16 terms: the direct formula loses digits
+    to cancellation there (about 1e-10 relative just above 1e-3), the series is accurate to
+    rounding (its remainder is below 1e-25 at the switch).
     """
     z = np.asarray(zeta, dtype=np.float64)
     out = np.empty(z.shape, dtype=np.complex128)
-    small = np.abs(z) < 1e-3
+    small = np.abs(z) < _G_SERIES_SWITCH
     zs = z[small]
-    # (1 - e^{-iz})/z = i + z/2 - i z^2/6 - z^3/24 + i z^4/120 ...
-    out[small] = zs / 2 - 1j * zs**2 / 6 - zs**3 / 24 + 1j * zs**4 / 120
+    total = np.zeros(zs.shape, dtype=np.complex128)
+    for n in range(_G_SERIES_TERMS + 1, 1, -1):  # smallest terms first
+        total += -((-1j) ** n) * zs ** (n - 1) / math.factorial(n)
+    out[small] = total
     zl = z[~small]
     out[~small] = (1.0 - np.exp(-1j * zl)) / zl - 1j
     return out

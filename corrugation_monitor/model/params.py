@@ -107,13 +107,16 @@ class Vehicle:
         else:
             beta = check_range(prefix + "inertia_factor", data["inertia_factor"], 0.05, 2.0)
             inertia = wheel_inertia_from_beta(beta, mass, radius)
-        return cls(
-            name=str(data.get("name", "custom")),
-            wheel_mass=mass,
-            wheel_radius=radius,
-            wheel_inertia=inertia,
-            axle_load=check_positive(prefix + "axle_load", data["axle_load"]),
-        )
+        try:
+            return cls(
+                name=str(data.get("name", "custom")),
+                wheel_mass=mass,
+                wheel_radius=radius,
+                wheel_inertia=inertia,
+                axle_load=check_positive(prefix + "axle_load", data["axle_load"]),
+            )
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("vehicle.", prefix, 1)) from None
 
 
 @dataclass(frozen=True)
