@@ -62,7 +62,7 @@ class Withheld(enum.Enum):
 NS = 1_000_000_000
 
 
-@dataclass
+@dataclass(slots=True)
 class Latest:
     """The latest good value of a channel (SI) and when it came (ns)."""
 
@@ -91,6 +91,37 @@ class Request:
     detail: str = ""
 
 
+_new_object = object.__new__
+_set_attribute = object.__setattr__
+
+
+def _fresh_request(
+    stamp_ns: int, speed: float, axle_load: float, braking: float, load_age: float, age: float
+) -> Request:
+    """``Request(stamp_ns, speed, axle_load, braking, False, False, load_age, age)``, built
+    without the frozen dataclass's ``__init__`` (one ``object.__setattr__`` per field): the
+    same object, equal and of equal hash, in half the time. One is made per speed message,
+    and the replay tool makes millions."""
+    request = _new_object(Request)
+    _set_attribute(
+        request,
+        "__dict__",
+        {
+            "stamp_ns": stamp_ns,
+            "speed": speed,
+            "axle_load": axle_load,
+            "braking": braking,
+            "axle_load_nominal": False,
+            "braking_nominal": False,
+            "axle_load_age": load_age,
+            "braking_age": age,
+            "withheld": None,
+            "detail": "",
+        },
+    )
+    return request
+
+
 @dataclass
 class InputState:
     """Latest values, staleness and validity (see module docstring)."""
@@ -100,36 +131,52 @@ class InputState:
     accepted: Counter[Channel] = field(default_factory=Counter)
     rejected: Counter[tuple[Channel, Rejection]] = field(default_factory=Counter)
     last_rejection: tuple[Channel, Rejection, float] | None = None
+    #: (settings, {channel: (scale, upper limit)}): the per-message constants of ``settings``
+    _limits: tuple[MonitorSettings, dict[Channel, tuple[float, float]]] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+
+    def _channel_limits(self) -> dict[Channel, tuple[float, float]]:
+        cached = self._limits
+        s = self.settings
+        if cached is None or cached[0] is not s:
+            cached = self._limits = (
+                s,
+                {
+                    Channel.SPEED: (s.speed_scale, s.max_speed),
+                    Channel.BRAKING: (s.braking_scale, s.max_braking),
+                    Channel.AXLE_LOAD: (s.axle_load_scale, s.max_axle_load),
+                },
+            )
+        return cached[1]
 
     def _scale(self, channel: Channel) -> float:
-        s = self.settings
-        return {
-            Channel.SPEED: s.speed_scale,
-            Channel.BRAKING: s.braking_scale,
-            Channel.AXLE_LOAD: s.axle_load_scale,
-        }[channel]
+        return self._channel_limits()[channel][0]
 
     def check(self, channel: Channel, raw: object) -> tuple[float, Rejection | None]:
         """Scale ``raw`` to SI and validate it; returns (value, None) or (nan, reason)."""
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            return math.nan, Rejection.WRONG_TYPE
-        value = float(raw) * self._scale(channel)
-        if math.isnan(value):
+        # Runs once per sensor message, live and in the replay: written for speed.
+        if raw.__class__ is not float:
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                return math.nan, Rejection.WRONG_TYPE
+            raw = float(raw)
+        scale, high = self._channel_limits()[channel]
+        value = raw * scale
+        if value != value:
             return math.nan, Rejection.NOT_A_NUMBER
-        if math.isinf(value):
+        if value == math.inf or value == -math.inf:
             return math.nan, Rejection.INFINITE
-        s = self.settings
         if channel is Channel.SPEED:
             if value < 0.0:
                 return math.nan, Rejection.NEGATIVE
-            if value > s.max_speed:
+            if value > high:
                 return math.nan, Rejection.ABSURD
         elif channel is Channel.AXLE_LOAD:
             if value <= 0.0:  # an unloaded axle is not a measurement of a running train
                 return math.nan, Rejection.NEGATIVE
-            if value > s.max_axle_load:
+            if value > high:
                 return math.nan, Rejection.ABSURD
-        elif abs(value) > s.max_braking:
+        elif abs(value) > high:
             return math.nan, Rejection.ABSURD
         return value, None
 
@@ -156,7 +203,20 @@ class InputState:
     def request(self, stamp_ns: int) -> Request:
         """Decide, at the time of a good speed value, what can be evaluated."""
         s = self.settings
-        speed = self.latest[Channel.SPEED].value
+        latest = self.latest
+        speed = latest[Channel.SPEED].value
+        if speed >= s.min_speed and speed > 0.0:
+            # The common case, decided without the general path below: both inputs fresh.
+            load_l = latest.get(Channel.AXLE_LOAD)
+            brake_l = latest.get(Channel.BRAKING)
+            if load_l is not None and brake_l is not None:
+                max_age = s.max_input_age
+                load_age = (stamp_ns - load_l.stamp_ns) / NS
+                brake_age = (stamp_ns - brake_l.stamp_ns) / NS
+                if load_age <= max_age and brake_age <= max_age:
+                    return _fresh_request(
+                        stamp_ns, speed, load_l.value, brake_l.value, load_age, brake_age
+                    )
         # A wheel at 0 m/s does not roll (and the model refuses V = 0), even with min_speed 0.
         if speed < s.min_speed or speed <= 0.0:
             return Request(

@@ -108,6 +108,14 @@ def find_critical(
     n, m = rates2.shape
     idx = np.argmax(rates2, axis=1)
     rows = np.arange(n)
+    if refine is None:
+        return parabolic_critical(
+            grid,
+            idx,
+            rates2[rows, np.maximum(idx - 1, 0)],
+            rates2[rows, idx],
+            rates2[rows, np.minimum(idx + 1, m - 1)],
+        )
     best = rates2[rows, idx]
     edge = (idx == 0) | (idx == m - 1)
     lam = grid[idx].copy()
@@ -115,21 +123,44 @@ def find_critical(
     inner = np.nonzero(~edge)[0]
     if inner.size:
         i = idx[inner]
-        x_lo, x_mid, x_hi = np.log(grid[i - 1]), np.log(grid[i]), np.log(grid[i + 1])
-        if refine is None:
-            y0, y1, y2 = rates2[inner, i - 1], rates2[inner, i], rates2[inner, i + 1]
-            denom = y0 - 2.0 * y1 + y2
-            h = x_mid - x_lo
-            with np.errstate(divide="ignore", invalid="ignore"):
-                shift = np.where(denom < 0.0, 0.5 * h * (y0 - y2) / denom, 0.0)
-            shift = np.clip(shift, -h, h)
-            lam[inner] = np.exp(x_mid + shift)
-            rate[inner] = y1 - 0.25 * (y0 - y2) * shift / h
-        else:
-            lam[inner], rate[inner] = _golden(refine, inner, x_lo, x_hi, iterations)
-            better = rate[inner] < best[inner]  # never return worse than the grid point
-            lam[inner] = np.where(better, grid[i], lam[inner])
-            rate[inner] = np.where(better, best[inner], rate[inner])
+        x_lo, x_hi = np.log(grid[i - 1]), np.log(grid[i + 1])
+        lam[inner], rate[inner] = _golden(refine, inner, x_lo, x_hi, iterations)
+        better = rate[inner] < best[inner]  # never return worse than the grid point
+        lam[inner] = np.where(better, grid[i], lam[inner])
+        rate[inner] = np.where(better, best[inner], rate[inner])
+    grows = rate > 0.0
+    lam = np.where(grows, lam, np.nan)
+    return CriticalSearch(lam, rate, grows, edge & grows)
+
+
+def parabolic_critical(
+    grid: FloatArray,
+    idx: NDArray[np.intp],
+    y0: FloatArray,
+    y1: FloatArray,
+    y2: FloatArray,
+) -> CriticalSearch:
+    """The ``refine=None`` step of :func:`find_critical`, from the grid maximum ``idx`` of each
+    state and the rates at ``idx - 1``, ``idx``, ``idx + 1`` (clipped to the grid; the
+    neighbours of an edge maximum are not used): a parabola through the three points in
+    ``log lambda``. Callers that find the grid maximum another way (the table) get the same
+    numbers as :func:`find_critical` for the same rates."""
+    m = grid.size
+    edge = (idx == 0) | (idx == m - 1)
+    lam = grid[idx].copy()
+    rate = np.array(y1, dtype=np.float64, copy=True)
+    inner = np.nonzero(~edge)[0]
+    if inner.size:
+        i = idx[inner]
+        x_lo, x_mid = np.log(grid[i - 1]), np.log(grid[i])
+        a, b, c = y0[inner], y1[inner], y2[inner]
+        denom = a - 2.0 * b + c
+        h = x_mid - x_lo
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shift = np.where(denom < 0.0, 0.5 * h * (a - c) / denom, 0.0)
+        shift = np.clip(shift, -h, h)
+        lam[inner] = np.exp(x_mid + shift)
+        rate[inner] = b - 0.25 * (a - c) * shift / h
     grows = rate > 0.0
     lam = np.where(grows, lam, np.nan)
     return CriticalSearch(lam, rate, grows, edge & grows)

@@ -3,11 +3,21 @@
 The growth rate is exactly ``xi0^2`` times a unit-creepage spectrum ``S(lambda; V, P0)`` (see
 :mod:`.system`), so a table of ``S`` over a grid of speeds and wheel loads answers any creepage.
 A query interpolates the spectrum bilinearly (in ``V`` and ``log P0``) on the model's own
-wavelength grid, takes its maximum, refines it with a parabola in ``log lambda``, and evaluates the growth rate
-there exactly. Contact
+wavelength grid, takes its maximum, refines it with a parabola in ``log lambda``, and evaluates
+the growth rate there exactly. Contact
 quantities (``a0``, ``k_H``, width, ``I_ad``) are closed forms and evaluated exactly. States
 outside the table's range fall back to the direct model. The accuracy against the direct
 evaluation is measured by the tests (see ``test/test_table.py``).
+
+Finding the maximum of the interpolated spectrum does not need the whole interpolated
+spectrum of every state (that costs ``len(grid)`` interpolations per state, most of a batch's
+time). Within one table cell the interpolated spectrum is bilinear in the cell coordinates,
+``S = c0 + c1 t_P + c2 t_V + c3 t_V t_P``, so :meth:`TabulatedModel.critical` groups the
+states by cell, screens every wavelength of a group with one small matrix product, and
+re-evaluates with the interpolation formula only the wavelengths that come within a rounding
+margin of the screened maximum. The maximum, its neighbours and so every output are the same
+numbers, bit for bit, as the full interpolation gives (``test/test_replay_evaluation.py``):
+one state alone (the node) or in a batch of thousands (the replay) gets the same answer.
 """
 
 from __future__ import annotations
@@ -15,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .growth import find_critical
+from .growth import CriticalSearch, parabolic_critical
 from .system import BatchPrediction, CorrugationModel, Prediction, _as_states
 
 FloatArray = NDArray[np.float64]
@@ -83,6 +93,86 @@ class TabulatedModel:
             np.float64,
         )
 
+    def _cells(
+        self, speed: FloatArray, load: FloatArray
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]:
+        """Cell indices and in-cell coordinates, exactly as :meth:`unit_spectrum` uses them."""
+        fv = (speed - self.speeds[0]) / (self.speeds[1] - self.speeds[0])
+        fp = (np.log(load) - self.log_loads[0]) / (self.log_loads[1] - self.log_loads[0])
+        iv = np.clip(np.floor(fv).astype(np.intp), 0, self.speeds.size - 2)
+        ip = np.clip(np.floor(fp).astype(np.intp), 0, self.log_loads.size - 2)
+        return iv, ip, fv - iv, fp - ip
+
+    def _interpolate(
+        self,
+        iv: NDArray[np.intp],
+        ip: NDArray[np.intp],
+        tv: FloatArray,
+        tp: FloatArray,
+        j: NDArray[np.intp],
+    ) -> FloatArray:
+        """The interpolated unit spectrum of states (iv, ip, tv, tp) at grid indices ``j``
+        (same shapes), computed with :meth:`unit_spectrum`'s expression, operation for
+        operation, so the numbers are identical."""
+        s = self.spectra
+        return np.asarray(
+            (1 - tv) * ((1 - tp) * s[iv, ip, j] + tp * s[iv, ip + 1, j])
+            + tv * ((1 - tp) * s[iv + 1, ip, j] + tp * s[iv + 1, ip + 1, j]),
+            np.float64,
+        )
+
+    def critical(self, speed: FloatArray, load: FloatArray) -> CriticalSearch:
+        """``find_critical(grid, unit_spectrum(speed, load), None)``, without interpolating
+        the whole spectrum of each state (see the module docstring); states must be inside
+        the table."""
+        n, m = speed.size, self.grid.size
+        iv, ip, tv, tp = self._cells(speed, load)
+        n_p = self.log_loads.size - 1
+        cell = iv * n_p + ip
+        order = np.argsort(cell, kind="stable")
+        sorted_cells = cell[order]
+        starts = np.flatnonzero(np.r_[True, sorted_cells[1:] != sorted_cells[:-1]])
+        ends = np.r_[starts[1:], n]
+        s = self.spectra
+        pair_rows: list[NDArray[np.intp]] = []
+        pair_cols: list[NDArray[np.intp]] = []
+        for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+            rows = order[a:b]
+            i, k = int(iv[rows[0]]), int(ip[rows[0]])
+            c00, c01, c10, c11 = s[i, k], s[i, k + 1], s[i + 1, k], s[i + 1, k + 1]
+            coeffs = np.stack((c00, c01 - c00, c10 - c00, c00 - c01 - c10 + c11))
+            u, w = tv[rows], tp[rows]
+            screen = np.stack((np.ones_like(u), w, u, u * w), axis=1) @ coeffs
+            # Both the screen and the interpolation formula are within a few ulps of the
+            # exact bilinear value; every wavelength that can be the maximum of the formula
+            # is within this margin of the screened maximum.
+            margin = 1e-11 * float(np.max(np.abs((c00, c01, c10, c11))))
+            near = screen >= screen.max(axis=1, keepdims=True) - margin
+            r, c = np.nonzero(near)
+            pair_rows.append(rows[r])
+            pair_cols.append(c)
+        rows_all = np.concatenate(pair_rows)
+        cols_all = np.concatenate(pair_cols)
+        values = self._interpolate(
+            iv[rows_all], ip[rows_all], tv[rows_all], tp[rows_all], cols_all
+        )
+        # per state the largest value, the lowest index among equal ones (np.argmax's rule)
+        pick = np.lexsort((cols_all, -values, rows_all))
+        first = np.r_[True, rows_all[pick][1:] != rows_all[pick][:-1]]
+        chosen = pick[first]
+        idx = np.empty(n, dtype=np.intp)
+        idx[rows_all[chosen]] = cols_all[chosen]
+        best = np.empty(n)
+        best[rows_all[chosen]] = values[chosen]
+        lo, hi = np.maximum(idx - 1, 0), np.minimum(idx + 1, m - 1)
+        return parabolic_critical(
+            self.grid,
+            idx,
+            self._interpolate(iv, ip, tv, tp, lo),
+            best,
+            self._interpolate(iv, ip, tv, tp, hi),
+        )
+
     def predict(self, speed: float, load: float, creepage: float) -> Prediction:
         return self.predict_batch(speed, load, creepage).row(0)
 
@@ -99,7 +189,7 @@ class TabulatedModel:
         inside = self.covers(v, p)
         if inside.any():
             vi, pi = v[inside], p[inside]
-            found = find_critical(self.grid, self.unit_spectrum(vi, pi), None)
+            found = self.critical(vi, pi)
             # The rate is re-evaluated exactly at the tabulated maximum: at a maximum the
             # wavelength error enters only to second order.
             ok = found.grows
