@@ -141,7 +141,8 @@ $(STAMPS)/python-id: FORCE
 $(VENV_STAMP): $(STAMPS)/python-id requirements/runtime.txt requirements/dev.txt
 	@echo "==> creating $(VENV) ($$(cat $(STAMPS)/python-id)) with the pinned requirements"
 	$(PYTHON) -m venv --clear $(VENV)
-	$(VPY) -m pip install --no-input --require-virtualenv --disable-pip-version-check \
+	@echo "$(VPY) -m pip install -r requirements/dev.txt"
+	@$(VPY) -m pip install --no-input --require-virtualenv --disable-pip-version-check \
 		-r requirements/dev.txt \
 		|| { echo "error: the pinned requirements do not install with $$(cat $(STAMPS)/python-id)." \
 			"The locks are made for CPython 3.11 (they also install on 3.12 and 3.13, not on 3.10):" \
