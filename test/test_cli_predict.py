@@ -1,0 +1,406 @@
+"""The ``predict`` command line: answers equal the model's, inputs map to the right state,
+bad input exits 2 with one line on stderr.
+
+Most tests call ``main(argv)`` in-process; one runs ``python -m corrugation_monitor.cli.predict``
+as a subprocess to check the real exit status and streams.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import corrugation_monitor
+from corrugation_monitor.cli import predict
+from corrugation_monitor.model import CorrugationModel, ModelConfig, Regime
+from corrugation_monitor.model.growth import DEFAULT_WINDOW
+from corrugation_monitor.presets import config_dir, load_track, load_vehicle
+
+REQUIRED_KEYS = {
+    "critical_wavelength_m",
+    "critical_frequency_hz",
+    "growth_index",
+    "grows",
+    "at_window_edge",
+    "creepage",
+    "contact_half_length_m",
+    "contact_stiffness_n_per_m",
+    "dimensionless_inertia",
+    "wheel_inertia_kg_m2",
+    "wheel_load_n",
+    "sliding",
+}
+G = 9.80665  # standard gravity, written out here on purpose (independent of the package)
+
+
+def run_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict[str, Any]:
+    status = predict.main([*args, "--json"])
+    out = capsys.readouterr()
+    assert status == 0, out.err
+    assert out.err == ""
+    data = json.loads(out.out)
+    assert isinstance(data, dict)
+    return data
+
+
+def run_text(capsys: pytest.CaptureFixture[str], *args: str) -> str:
+    status = predict.main(list(args))
+    out = capsys.readouterr()
+    assert status == 0, out.err
+    return out.out
+
+
+def model_for(
+    vehicle: str = "case_a",
+    track: str = "default",
+    regime: Regime = Regime.FINITE_INERTIA,
+    window: tuple[float, float] = DEFAULT_WINDOW,
+    **vehicle_changes: float,
+) -> tuple[CorrugationModel, float]:
+    """The model the CLI should build, assembled here from the library (and the wheel load)."""
+    v, contact = load_vehicle(vehicle)
+    v = dataclasses.replace(v, **vehicle_changes)  # type: ignore[arg-type]
+    cfg = ModelConfig(v, load_track(track), contact, regime=regime, window=window)
+    return CorrugationModel(cfg), v.wheel_load
+
+
+def carter(force: float, load: float, friction: float, radius: float, a0: float) -> float:
+    """Carter's law (eq. 30), written out independently of corrugation_monitor.model.creep."""
+    ratio = abs(force) / (friction * load)
+    if ratio >= 1.0:
+        return math.nan
+    return math.copysign(friction * a0 / radius * (1.0 - math.sqrt(1.0 - ratio)), force)
+
+
+# -- answers ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("speed", [10.0, 25.0, 40.0])
+def test_json_has_the_keys_and_equals_the_model(
+    capsys: pytest.CaptureFixture[str], speed: float
+) -> None:
+    data = run_json(capsys, "--speed", str(speed), "--creepage", "0.002")
+    assert REQUIRED_KEYS <= set(data)
+    model, load = model_for()
+    expected = model.predict(speed, load, 0.002).to_dict()
+    for key, value in expected.items():
+        assert data[key] == value, key
+    assert isinstance(data["grows"], bool) and isinstance(data["at_window_edge"], bool)
+    assert data["wheel_load_n"] == 50e3  # case A: 100 kN axle, 50 kN wheel
+    assert data["axle_load_n"] == 100e3
+
+
+def test_axle_load_defaults_to_the_preset_and_can_be_overridden(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    preset, _ = load_vehicle("case_b")
+    data = run_json(capsys, "--vehicle", "case_b", "--speed", "20", "--creepage", "0.001")
+    assert data["wheel_load_n"] == preset.axle_load / 2
+    data = run_json(
+        capsys,
+        "--vehicle",
+        "case_b",
+        "--speed",
+        "20",
+        "--creepage",
+        "0.001",
+        "--axle-load",
+        "1.2e5",
+    )
+    assert data["wheel_load_n"] == 60e3 and data["axle_load_n"] == 1.2e5
+    model, load = model_for("case_b", axle_load=1.2e5)
+    assert data["critical_wavelength_m"] == model.predict(20.0, load, 0.001).critical_wavelength_m
+
+
+def test_text_output_is_a_readable_block(capsys: pytest.CaptureFixture[str]) -> None:
+    text = run_text(capsys, "--speed", "20", "--creepage", "0.002")
+    p = model_for()[0].predict(20.0, 50e3, 0.002)
+    assert "Result: corrugation grows" in text
+    assert f"{p.critical_wavelength_m * 1e3:.4g} mm" in text
+    assert f"{p.critical_frequency_hz:.4g} Hz" in text
+    assert "passages to double" in text
+    assert f"{p.passages_to_double:,.0f}" in text
+    assert "m/s" in text and "kN" in text and "kg m^2" in text
+
+
+def test_window_edge_is_flagged_and_explained(capsys: pytest.CaptureFixture[str]) -> None:
+    # case A at 40 m/s: the ~250 Hz maximum has moved beyond 150 mm
+    data = run_json(capsys, "--speed", "40", "--creepage", "0.002")
+    assert data["grows"] and data["at_window_edge"]
+    assert data["critical_wavelength_m"] == pytest.approx(DEFAULT_WINDOW[1])
+    text = run_text(capsys, "--speed", "40", "--creepage", "0.002")
+    assert "WARNING" in text and "--wavelength-range" in text
+    wider = run_json(
+        capsys, "--speed", "40", "--creepage", "0.002", "--wavelength-range", "0.02", "0.3"
+    )
+    assert not wider["at_window_edge"]
+    assert wider["critical_wavelength_m"] > DEFAULT_WINDOW[1]
+
+
+def test_no_growth_is_an_answer(capsys: pytest.CaptureFixture[str]) -> None:
+    # Grassie & Johnson: constant creepage on a rigid track, above the P2 resonance (P1 in
+    # phase with the profile): nothing longer than 4 a0 (~23 mm) grows.
+    args: tuple[str, ...] = ("--speed", "60", "--creepage", "0.002", "--track", "rigid")
+    args += ("--inertia", "constant-creepage", "--wavelength-range", "0.03", "0.15")
+    data = run_json(capsys, *args)
+    assert data["grows"] is False and data["sliding"] is False
+    assert data["critical_wavelength_m"] is None and data["critical_frequency_hz"] is None
+    assert data["status"] == "no_growth"
+    assert "Result: no growth" in run_text(capsys, *args)
+
+
+# -- braking inputs --------------------------------------------------------------------------
+
+
+def test_creepage_is_used_as_given(capsys: pytest.CaptureFixture[str]) -> None:
+    data = run_json(capsys, "--speed", "20", "--creepage", "-0.0015")
+    assert data["creepage"] == -0.0015
+    assert data["braking_input"] == "creepage" and data["braking_force_n"] is None
+
+
+@pytest.mark.parametrize("force", [2000.0, 9000.0, -4000.0])
+def test_braking_force_gives_carters_creepage(
+    capsys: pytest.CaptureFixture[str], force: float
+) -> None:
+    data = run_json(capsys, "--speed", "20", "--braking-force", str(force))
+    model, load = model_for()
+    a0 = float(model.contact_half_length(load))
+    expected = carter(force, load, 0.3, 0.46, a0)
+    assert data["creepage"] == pytest.approx(expected, rel=1e-12)
+    assert data["braking_force_n"] == force
+    assert math.copysign(1.0, data["creepage"]) == math.copysign(1.0, force)
+    # the rest of the answer is the model's at that creepage
+    assert data["growth_index"] == pytest.approx(
+        model.predict(20.0, load, expected).growth_index, rel=1e-12
+    )
+
+
+@pytest.mark.parametrize("decel", [0.3, 1.2])
+def test_deceleration_gives_the_load_proportional_force(
+    capsys: pytest.CaptureFixture[str], decel: float
+) -> None:
+    data = run_json(capsys, "--vehicle", "case_b", "--speed", "30", "--deceleration", str(decel))
+    model, load = model_for("case_b")
+    force = load * decel / G
+    assert data["braking_force_n"] == pytest.approx(force, rel=1e-12)
+    a0 = float(model.contact_half_length(load))
+    assert data["creepage"] == pytest.approx(carter(force, load, 0.3, 0.55, a0), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("--braking-force", "15000"),  # = f P0 at friction 0.3, 50 kN
+        ("--braking-force", "40000"),
+        ("--deceleration", "3.5"),  # 3.5/g = 0.36 > 0.3
+        ("--braking-force", "9000", "--friction", "0.15"),
+        ("--creepage", "0.01"),  # beyond f a0 / R = 0.0037
+    ],
+)
+def test_braking_beyond_adhesion_reports_a_wheel_slide(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...]
+) -> None:
+    data = run_json(capsys, "--speed", "20", *args)
+    assert data["sliding"] is True and data["grows"] is False
+    assert data["critical_wavelength_m"] is None and data["growth_index"] is None
+    assert data["status"] == "sliding"
+    if args[0] != "--creepage":
+        assert data["creepage"] is None
+    text = run_text(capsys, "--speed", "20", *args)
+    assert "WHEEL SLIDE" in text and "does not apply" in text
+
+
+# -- overrides and regimes -------------------------------------------------------------------
+
+
+def test_wheel_inertia_override_scales_the_dimensionless_inertia(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    base = run_json(capsys, "--speed", "20", "--creepage", "0.002")
+    doubled = run_json(
+        capsys, "--speed", "20", "--creepage", "0.002", "--wheel-inertia", str(2 * 27.7725)
+    )
+    assert doubled["wheel_inertia_kg_m2"] == pytest.approx(2 * base["wheel_inertia_kg_m2"])
+    assert doubled["dimensionless_inertia"] == pytest.approx(2 * base["dimensionless_inertia"])
+    for key in ("contact_half_length_m", "contact_stiffness_n_per_m", "wheel_load_n"):
+        assert doubled[key] == base[key]
+
+
+def test_wheel_mass_override_changes_only_the_mass(capsys: pytest.CaptureFixture[str]) -> None:
+    base = run_json(capsys, "--speed", "25", "--creepage", "0.002")
+    heavy = run_json(capsys, "--speed", "25", "--creepage", "0.002", "--wheel-mass", "700")
+    assert heavy["wheel_mass_kg"] == 700.0
+    for key in ("dimensionless_inertia", "contact_half_length_m", "wheel_inertia_kg_m2"):
+        assert heavy[key] == base[key]
+    model, load = model_for(wheel_mass=700.0)
+    assert heavy["growth_index"] == model.predict(25.0, load, 0.002).growth_index
+
+
+def test_wheel_radius_override_changes_hertz_and_inertia_ratio(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    base = run_json(capsys, "--speed", "20", "--creepage", "0.002")
+    big = run_json(capsys, "--speed", "20", "--creepage", "0.002", "--wheel-radius", "0.55")
+    assert big["wheel_radius_m"] == 0.55
+    assert big["wheel_inertia_kg_m2"] == base["wheel_inertia_kg_m2"]  # not rescaled
+    # I_ad = I V^2 / (P0 R^3)
+    ratio = (0.46 / 0.55) ** 3
+    assert big["dimensionless_inertia"] == pytest.approx(base["dimensionless_inertia"] * ratio)
+    assert big["contact_half_length_m"] > base["contact_half_length_m"]  # flatter wheel
+
+
+def test_contact_half_length_override(capsys: pytest.CaptureFixture[str]) -> None:
+    data = run_json(
+        capsys, "--speed", "20", "--creepage", "0.002", "--contact-half-length", "0.0049"
+    )
+    assert data["contact_half_length_m"] == 0.0049
+
+
+@pytest.mark.parametrize("regime", list(Regime))
+def test_inertia_regimes_equal_the_model(
+    capsys: pytest.CaptureFixture[str], regime: Regime
+) -> None:
+    data = run_json(capsys, "--speed", "30", "--creepage", "0.002", "--inertia", regime.value)
+    assert data["regime"] == regime.value
+    model, load = model_for(regime=regime)
+    assert data["critical_wavelength_m"] == model.predict(30.0, load, 0.002).critical_wavelength_m
+
+
+@pytest.mark.parametrize(
+    ("inertia", "limit"), [("1e7", "constant-creepage"), ("1e-7", "constant-load")]
+)
+def test_extreme_wheel_inertia_reaches_the_limits(
+    capsys: pytest.CaptureFixture[str], inertia: str, limit: str
+) -> None:
+    finite = run_json(capsys, "--speed", "20", "--creepage", "0.002", "--wheel-inertia", inertia)
+    bound = run_json(capsys, "--speed", "20", "--creepage", "0.002", "--inertia", limit)
+    assert finite["critical_wavelength_m"] == pytest.approx(
+        bound["critical_wavelength_m"], rel=1e-4
+    )
+    assert finite["growth_index"] == pytest.approx(bound["growth_index"], rel=1e-4)
+
+
+def test_list_presets(capsys: pytest.CaptureFixture[str]) -> None:
+    assert predict.main(["--list-presets"]) == 0
+    out = capsys.readouterr().out
+    for name in ("case_a", "case_b", "x2_powered", "x2_trailer", "default", "rigid"):
+        assert name in out
+
+
+def test_track_files_by_path(capsys: pytest.CaptureFixture[str]) -> None:
+    yaml_path = config_dir() / "tracks" / "default.yaml"
+    by_name = run_json(capsys, "--speed", "20", "--creepage", "0.002")
+    by_path = run_json(capsys, "--speed", "20", "--creepage", "0.002", "--track", str(yaml_path))
+    assert by_path["critical_wavelength_m"] == by_name["critical_wavelength_m"]
+    table = config_dir() / "tracks" / "example_measured.csv"
+    data = run_json(capsys, "--speed", "20", "--creepage", "0.002", "--track", str(table))
+    assert data["track_model"] == "table"
+    # the example table was generated from the default track: nearly the same answer
+    assert data["critical_wavelength_m"] == pytest.approx(by_name["critical_wavelength_m"], 0.02)
+
+
+# -- bad input -------------------------------------------------------------------------------
+
+
+def _bad_files(tmp_path: Path) -> dict[str, Path]:
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("vehicle:\n  wheel_mass: [350\n", encoding="utf-8")
+    incomplete = tmp_path / "incomplete.yaml"
+    incomplete.write_text("vehicle:\n  wheel_mass: 350\n  wheel_radius: 0.46\n", encoding="utf-8")
+    csv = tmp_path / "bad.csv"
+    csv.write_text("frequency_hz,real_m_per_n,imag_m_per_n\n100,1e-9,oops\n", encoding="utf-8")
+    return {"broken": broken, "incomplete": incomplete, "csv": csv}
+
+
+BAD_INPUTS = [
+    (("--speed", "nan", "--creepage", "0.002"), "--speed"),
+    (("--speed", "-5", "--creepage", "0.002"), "--speed"),
+    (("--speed", "0", "--creepage", "0.002"), "--speed"),
+    (("--speed", "20", "--creepage", "nan"), "--creepage"),
+    (("--speed", "20", "--braking-force", "inf"), "--braking-force"),
+    (("--speed", "20", "--creepage", "0.002", "--axle-load", "-1e5"), "--axle-load"),
+    (("--speed", "20", "--creepage", "0.002", "--axle-load", "NaN"), "--axle-load"),
+    (("--speed", "20", "--creepage", "0.002", "--vehicle", "no_such_train"), "no_such_train"),
+    (("--speed", "20", "--creepage", "0.002", "--track", "no_such_track"), "no_such_track"),
+    (("--speed", "20", "--creepage", "0.002", "--vehicle", "{broken}"), "not valid YAML"),
+    (("--speed", "20", "--creepage", "0.002", "--vehicle", "{incomplete}"), "axle_load"),
+    (("--speed", "20", "--creepage", "0.002", "--track", "{csv}"), "imag_m_per_n"),
+    (("--speed", "20", "--creepage", "0.002", "--vehicle", "/no/such/file.yaml"), "cannot read"),
+    # 1 m/s over 20-150 mm is 6.7-50 Hz; the example table starts at 50 Hz
+    (("--speed", "1", "--creepage", "0.002", "--track", "{table}"), "50-5000 Hz"),
+    (("--speed", "20", "--creepage", "0.002", "--wheel-radius", "5"), "--wheel-radius"),
+    (("--speed", "20", "--creepage", "0.002", "--wavelength-range", "0.1", "0.05"), "MIN"),
+    (("--speed", "20", "--creepage", "0.002", "--friction", "5"), "--friction"),
+    (("--speed", "20", "--creepage", "1.5"), "--creepage"),
+    (("--speed", "20", "--creepage", "0.002", "--inertia", "huge"), "--inertia"),
+    (("--speed", "20"), "--creepage"),
+    (
+        (
+            "--creepage",
+            "0.002",
+        ),
+        "--speed",
+    ),
+    (("--speed", "20", "--creepage", "0.002", "--deceleration", "1"), "not allowed"),
+]
+
+
+@pytest.mark.parametrize(("args", "named"), BAD_INPUTS)
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    args: tuple[str, ...],
+    named: str,
+) -> None:
+    files = {k: str(v) for k, v in _bad_files(tmp_path).items()}
+    files["table"] = str(config_dir() / "tracks" / "example_measured.csv")
+    argv = [a.format(**files) for a in args]
+    assert predict.main(argv) == 2
+    out = capsys.readouterr()
+    assert out.out == ""
+    lines = out.err.splitlines()
+    assert len(lines) == 1, out.err
+    assert lines[0].startswith("predict: error: ")
+    assert named in lines[0]
+
+
+def test_as_a_subprocess() -> None:
+    root = Path(corrugation_monitor.__file__).resolve().parent.parent
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
+    command = [sys.executable, "-m", "corrugation_monitor.cli.predict"]
+    good = subprocess.run(
+        [*command, "--speed", "20", "--creepage", "0.002", "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
+    assert good.returncode == 0, good.stderr
+    assert good.stderr == ""
+    model, load = model_for()
+    assert json.loads(good.stdout)["critical_wavelength_m"] == pytest.approx(
+        model.predict(20.0, load, 0.002).critical_wavelength_m, rel=1e-12
+    )
+    bad = subprocess.run(
+        [*command, "--speed", "nan", "--creepage", "0.002"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
+    assert bad.returncode == 2
+    assert bad.stdout == ""
+    assert len(bad.stderr.splitlines()) == 1
+    assert bad.stderr.startswith("predict: error: argument --speed:")
+    assert "nan" in bad.stderr
