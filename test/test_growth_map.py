@@ -1,0 +1,201 @@
+"""The ``growth_map`` command line: CSV layout and normalisation, the maximum-growth line
+against ``predict``, the PNG, the constant-frequency lines, determinism and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from corrugation_monitor.cli import growth_map, predict
+from corrugation_monitor.plotting import Line, break_jumps, growth_map_figure, isolated_points
+from corrugation_monitor.presets import config_dir
+
+SPEEDS = (10.0, 30.0, 5)  # 10, 15, 20, 25, 30 m/s
+WINDOW = (0.02, 0.15)
+N_LAMBDA = 131  # 1 mm steps
+
+
+def make_map(tmp_path: Path, *extra: str, name: str = "map") -> Path:
+    prefix = tmp_path / name
+    argv = ["--speed-range", str(SPEEDS[0]), str(SPEEDS[1]), "--speeds", str(SPEEDS[2])]
+    argv += ["--wavelength-range", *map(str, WINDOW), "--wavelengths", str(N_LAMBDA)]
+    argv += ["--out", str(prefix), *extra]
+    assert growth_map.main(argv) == 0
+    return prefix
+
+
+def read_csv(path: Path) -> NDArray[np.void]:
+    """The table below the ``#`` comment lines, as a structured array named by the header."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith("# growth_map")
+    body = [line for line in lines if not line.startswith("#")]
+    return np.genfromtxt(body, delimiter=",", names=True, dtype=None, encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def small_map(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("growth_map")
+    return make_map(tmp, "--max-line-csv", str(tmp / "max.csv"))
+
+
+def test_csv_is_long_format_normalised_to_one(small_map: Path) -> None:
+    table = read_csv(small_map.with_suffix(".csv"))
+    assert table.dtype.names == growth_map.CSV_COLUMNS
+    assert table.shape == (SPEEDS[2] * N_LAMBDA,)
+    speeds = table["speed_mps"].reshape(SPEEDS[2], N_LAMBDA)
+    lam = table["wavelength_m"].reshape(SPEEDS[2], N_LAMBDA)
+    np.testing.assert_allclose(speeds[:, 0], np.linspace(*SPEEDS))
+    np.testing.assert_allclose(lam[0], np.linspace(*WINDOW, N_LAMBDA))
+    assert (speeds == speeds[:, :1]).all() and (lam == lam[:1]).all()  # speeds outer
+    np.testing.assert_allclose(table["frequency_hz"], table["speed_mps"] / table["wavelength_m"])
+    norm, rate = table["growth_normalised"], table["growth_rate_w_per_m"]
+    assert norm.max() == pytest.approx(1.0, abs=1e-8)
+    np.testing.assert_allclose(norm, rate / rate.max(), rtol=1e-7, atol=1e-9)
+    assert (norm < 0).any() and (norm > 0).any()
+
+
+def test_map_equals_the_model_spectrum(small_map: Path) -> None:
+    from corrugation_monitor.model import CorrugationModel, ModelConfig
+    from corrugation_monitor.presets import load_track, load_vehicle
+
+    vehicle, contact = load_vehicle("case_a")
+    model = CorrugationModel(ModelConfig(vehicle, load_track("default"), contact))
+    table = read_csv(small_map.with_suffix(".csv"))
+    expected = model.spectrum(np.linspace(*SPEEDS), 50e3, 0.002, np.linspace(*WINDOW, N_LAMBDA))
+    np.testing.assert_allclose(
+        table["growth_rate_w_per_m"].reshape(expected.shape), expected, rtol=1e-8
+    )
+
+
+def test_max_line_is_predicts_critical_wavelength(
+    small_map: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    capsys.readouterr()
+    line = read_csv(small_map.parent / "max.csv")
+    table = read_csv(small_map.with_suffix(".csv"))
+    rate = table["growth_rate_w_per_m"].reshape(SPEEDS[2], N_LAMBDA)
+    lam = np.linspace(*WINDOW, N_LAMBDA)
+    step = lam[1] - lam[0]
+    for i, speed in enumerate(np.linspace(*SPEEDS)):
+        argv = ["--speed", repr(float(speed)), "--creepage", "0.002", "--json"]
+        assert predict.main([*argv, "--wavelength-range", *map(str, WINDOW)]) == 0
+        answer = json.loads(capsys.readouterr().out)
+        assert line["critical_wavelength_m"][i] == pytest.approx(
+            answer["critical_wavelength_m"], rel=1e-8
+        )
+        # ... and the map's own grid maximum lies within one grid step of it
+        assert abs(lam[np.argmax(rate[i])] - answer["critical_wavelength_m"]) <= step
+        assert (
+            str(line["at_window_edge"][i])
+            .lower()
+            .endswith("true" if answer["at_window_edge"] else "false")
+        )
+
+
+def test_band_line_is_written_when_the_map_reaches_below_20_mm(tmp_path: Path) -> None:
+    prefix = tmp_path / "low"
+    argv = ["--speed-range", "15", "25", "--speeds", "3", "--wavelengths", "60"]
+    argv += ["--wavelength-range", "0.01", "0.15", "--out", str(prefix)]
+    assert growth_map.main([*argv, "--max-line-csv", str(tmp_path / "low_max.csv")]) == 0
+    line = read_csv(tmp_path / "low_max.csv")
+    assert "band_critical_wavelength_m" in (line.dtype.names or ())
+    # case A above ~15 m/s: the overall maximum sits near 2 a0 ~ 11.4 mm, below the band
+    assert (line["critical_wavelength_m"][1:] < 0.015).all()
+    assert (line["band_critical_wavelength_m"] >= 0.02).all()
+
+
+def test_png_is_written_and_small(small_map: Path) -> None:
+    png = small_map.with_suffix(".png")
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert 5_000 < len(data) < 200_000
+
+
+def test_output_is_deterministic(tmp_path: Path) -> None:
+    a = make_map(tmp_path, name="a")
+    b = make_map(tmp_path, name="b")
+    assert a.with_suffix(".csv").read_bytes() == b.with_suffix(".csv").read_bytes()
+    assert a.with_suffix(".png").read_bytes() == b.with_suffix(".png").read_bytes()
+
+
+def test_normalised_map_does_not_depend_on_creepage(tmp_path: Path) -> None:
+    low = read_csv(make_map(tmp_path, "--creepage", "0.001", name="lo").with_suffix(".csv"))
+    high = read_csv(make_map(tmp_path, "--creepage", "0.004", name="hi").with_suffix(".csv"))
+    np.testing.assert_allclose(low["growth_normalised"], high["growth_normalised"], atol=1e-8)
+    np.testing.assert_allclose(
+        high["growth_rate_w_per_m"], 16.0 * low["growth_rate_w_per_m"], rtol=1e-7
+    )
+
+
+def test_frequency_lines_are_lambda_equals_v_over_f() -> None:
+    speeds = np.linspace(5.0, 70.0, 14)
+    lam = np.linspace(0.01, 0.15, 15)
+    fig = growth_map_figure(
+        speeds=speeds,
+        wavelengths=lam,
+        normalised=np.ones((14, 15)),
+        lines=[Line(speeds, np.full(14, 0.05), np.zeros(14, bool), "max")],
+        frequency_lines_hz=growth_map.FREQUENCY_LINES_HZ,
+        band_m=growth_map.SHORT_PITCH_BAND,
+        title="t",
+    )
+    ax = fig.axes[0]
+    found = {}
+    for artist in ax.get_lines():
+        label = str(artist.get_label())
+        if label.startswith("f = "):
+            found[label] = (np.asarray(artist.get_xdata()), np.asarray(artist.get_ydata()))
+    assert set(found) == {"f = 300 Hz", "f = 1000 Hz", "f = 1700 Hz"}
+    for f in growth_map.FREQUENCY_LINES_HZ:
+        x, y = found[f"f = {f:g} Hz"]
+        np.testing.assert_allclose(y, x / f * 1e3)  # mm
+    # e.g. 1000 Hz at 30 m/s is 30 mm
+    x, y = found["f = 1000 Hz"]
+    assert np.interp(30.0, x, y) == pytest.approx(30.0)
+    assert ax.get_xlabel().startswith("train speed") and "(mm)" in ax.get_ylabel()
+
+
+def test_jumps_are_drawn_as_gaps() -> None:
+    v = np.array([10.0, 11.0, 12.0, 13.0, 14.0])
+    lam = np.array([0.037, 0.041, 0.011, 0.011, 0.011])  # constant frequency, then a jump
+    xy = break_jumps(v, lam)
+    assert np.isnan(xy[1]).sum() == 1
+    assert np.isnan(xy[1][2]) and xy[0][2] == pytest.approx(11.5)
+    assert not isolated_points(xy[1]).any()
+    assert isolated_points(np.array([np.nan, 1.0, np.nan, 2.0, 3.0])).tolist() == [
+        False,
+        True,
+        False,
+        False,
+        False,
+    ]
+
+
+BAD = [
+    (("--speed-range", "30", "10"), "--speed-range"),
+    (("--speed-range", "nan", "10"), "--speed-range"),
+    (("--speeds", "1"), "--speeds"),
+    (("--wavelength-range", "0.2", "0.1"), "--wavelength-range"),
+    (("--creepage", "0"), "--creepage"),
+    (("--vehicle", "no_such_train"), "no_such_train"),
+    (("--axle-load", "-3"), "--axle-load"),
+    (("--track", "{table}"), "50-5000 Hz"),  # 5 m/s over 150 mm is 33 Hz
+    (("--out", "/no/such/dir/map"), "/no/such/dir"),
+]
+
+
+@pytest.mark.parametrize(("args", "named"), BAD)
+def test_bad_input_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], named: str
+) -> None:
+    table = str(config_dir() / "tracks" / "example_measured.csv")
+    argv = [a.format(table=table) for a in args]
+    assert growth_map.main([*argv, "--speeds", "3", "--wavelengths", "5"]) == 2
+    out = capsys.readouterr()
+    lines = out.err.splitlines()
+    assert len(lines) == 1, out.err
+    assert lines[0].startswith("growth_map: error: ") and named in lines[0]
