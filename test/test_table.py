@@ -41,6 +41,7 @@ import pytest
 from numpy.typing import NDArray
 
 from corrugation_monitor.inputs import build_evaluator
+from corrugation_monitor.model.growth import find_critical
 from corrugation_monitor.model.system import BatchPrediction, CorrugationModel
 from corrugation_monitor.model.table import TabulatedModel
 from corrugation_monitor.settings import MonitorSettings
@@ -274,3 +275,26 @@ def test_table_corners_are_covered(table: TabulatedModel, exact: CorrugationMode
     assert np.all(np.isfinite(t.growth_rate_w_per_m))
     g = t.grows & e.grows
     assert np.all(rel(t.critical_wavelength_m[g], e.critical_wavelength_m[g]) < 0.01)
+
+
+# --- the same answer alone and in a batch ---------------------------------------------------
+
+
+def test_screened_maximum_is_the_maximum_of_the_full_interpolation(
+    sample: Sample, table: TabulatedModel
+) -> None:
+    found = table.critical(sample.v, sample.p)
+    full = find_critical(table.grid, table.unit_spectrum(sample.v, sample.p), None)
+    for name in ("wavelength", "rate", "grows", "at_window_edge"):
+        np.testing.assert_array_equal(getattr(found, name), getattr(full, name), err_msg=name)
+
+
+def test_one_state_alone_equals_the_batch_bit_for_bit(
+    sample: Sample, table: TabulatedModel
+) -> None:
+    # The node evaluates one state per message, the replay thousands in one call.
+    b = sample.table
+    for i in range(N):
+        one = table.predict(float(sample.v[i]), float(sample.p[i]), float(sample.xi[i]))
+        for a, c in zip(dataclasses.astuple(one), dataclasses.astuple(b.row(i)), strict=True):
+            assert a == c or (a != a and c != c), (i, a, c)  # equal, or both NaN
