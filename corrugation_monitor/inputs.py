@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -75,8 +76,8 @@ class Request:
     """The outcome of the input logic for one speed value: a state to evaluate, or a reason.
 
     ``axle_load``/``braking`` are SI values (braking in the units of the braking mode);
-    ``*_nominal`` say whether the nominal fall-back was used; ``*_age`` are seconds (NaN when
-    nominal).
+    ``*_nominal`` say whether the nominal fall-back was used; ``*_age`` are the seconds since
+    the latest good value of that channel (inf if none came; NaN when not looked at).
     """
 
     stamp_ns: int
@@ -157,7 +158,9 @@ class InputState:
         """Scale ``raw`` to SI and validate it; returns (value, None) or (nan, reason)."""
         # Runs once per sensor message, live and in the replay: written for speed.
         if raw.__class__ is not float:
-            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            # Any real number (int, numpy scalars of every width) is a value; bools and
+            # anything else are not.
+            if isinstance(raw, bool) or not isinstance(raw, numbers.Real):
                 return math.nan, Rejection.WRONG_TYPE
             raw = float(raw)
         scale, high = self._channel_limits()[channel]

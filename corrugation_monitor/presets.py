@@ -25,7 +25,13 @@ PACKAGE = "corrugation_monitor"
 def config_dir() -> Path:
     """The folder holding ``monitor.yaml``, ``vehicles/`` and ``tracks/``."""
     env = os.environ.get("CORRUGATION_MONITOR_CONFIG_DIR")
-    candidates: list[Path] = [Path(env)] if env else []
+    if env:
+        if not (Path(env) / "vehicles").is_dir():
+            raise ConfigError(
+                f"CORRUGATION_MONITOR_CONFIG_DIR={env}: not a preset folder (no vehicles/ in it)"
+            )
+        return Path(env)
+    candidates: list[Path] = []
     try:
         from ament_index_python.packages import (  # type: ignore[import-not-found,unused-ignore]
             PackageNotFoundError,
