@@ -298,7 +298,10 @@ def build_evaluator(settings: MonitorSettings) -> CorrugationModel | TabulatedMo
             max(0.5, min(settings.min_speed, settings.max_speed - 1.0)),
             settings.max_speed,
         ),
-        load_range=(2e3, 0.5 * settings.max_axle_load),
+        # Wheel loads from 10 kN (lighter ones fall back to the direct model) to the largest
+        # accepted, in 16 % steps.
+        load_range=(10e3, 0.5 * settings.max_axle_load),
+        load_points=21,
     )
 
 

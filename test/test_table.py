@@ -2,7 +2,7 @@
 
 Set-up: case A on the default (Timoshenko, ballasted UIC60) track, the table exactly as the
 node builds it (``build_evaluator`` with the default parameters: speeds 1-120 m/s every
-0.25 m/s, 13 log-spaced wheel loads 2-200 kN, the 256-point wavelength grid over
+0.25 m/s, 21 log-spaced wheel loads 10-200 kN, the 256-point wavelength grid over
 20-150 mm), and the direct model (``CorrugationModel``: golden-section refinement of the
 exact spectrum) as the reference.
 
@@ -11,16 +11,13 @@ xi0 in +-0.003; ``pytest -s`` prints the numbers), against which the thresholds 
 
 * both grow in 2320 states (96.7 %); the sliding states (xi0 beyond f a0/R) are identical;
 * critical wavelength, relative error: median 0 (58 % of the maxima sit on a window edge,
-  where both return the edge wavelength), 99th percentile 0.32 %; 3 states (0.13 %) above
-  1 %, all jumps between two distinct, nearly equal peaks (the exact growth at the table's
-  choice is within 0.6 % of the maximum);
-* interior maxima only (932 states): median 0.069 %, 99th percentile 0.40 %;
-* growth index, relative error: median 0, 99th percentile 0.022 %, largest 1.2 % -- at a
-  sharp peak near the 20 mm edge (V 15 m/s, P0 150 kN), which interpolation in load over
-  the coarse 13-point grid (47 % steps) moves by one wavelength cell; with 25 load points
-  the largest is 0.07 % and no wavelength is off by 1 % (table build 0.5 s -> 1.0 s). The
+  where both return the edge wavelength), 99th percentile 0.21 %, largest 0.48 %; no state
+  above 1 % (with the earlier 13-point load grid, 47 % steps, 3 states jumped between two
+  nearly equal peaks);
+* interior maxima only (933 states): median 0.020 %, 99th percentile 0.29 %;
+* growth index, relative error: median 0, 99th percentile 0.0085 %, largest 0.039 %. The
   table never overestimates the growth: its rate is the exact rate at a wavelength that is
-  not quite the maximiser;
+  not quite the maximiser, and never less than 99.9 % of the maximum;
 * flags: grows never differs, at_window_edge in 0.08 % of states (a peak next to the edge).
 
 At the table's own nodes the interpolated spectrum is the exact one (to 1e-14 of its scale),
@@ -88,8 +85,8 @@ def rel(a: NDArray[Any], b: NDArray[Any]) -> NDArray[np.float64]:
 def test_table_is_as_the_node_builds_it(table: TabulatedModel, exact: CorrugationModel) -> None:
     assert table.speeds[0] == 1.0 and table.speeds[-1] == 120.0
     assert np.diff(table.speeds).max() <= 0.25 + 1e-12
-    assert np.exp(table.log_loads[[0, -1]]) == pytest.approx([2e3, 200e3], rel=1e-12)
-    assert table.log_loads.size == 13
+    assert np.exp(table.log_loads[[0, -1]]) == pytest.approx([10e3, 200e3], rel=1e-12)
+    assert table.log_loads.size == 21
     np.testing.assert_array_equal(table.grid, exact.grid)
     assert table.config == exact.config
 
@@ -112,24 +109,22 @@ def test_critical_wavelength_accuracy(sample: Sample) -> None:
     )
     assert both.mean() > 0.9
     assert median < 1e-4
-    assert p99 < 0.005
-    assert above < 0.005
+    assert p99 < 0.004
+    assert err.max() < 0.01
+    assert above == 0.0
     assert median_in < 0.0012
     assert p99_in < 0.006
 
 
-def test_large_wavelength_errors_are_near_ties_between_peaks(sample: Sample) -> None:
-    """Where the table picks another wavelength, the exact growth there is nearly maximal."""
+def test_table_choice_is_nearly_maximal(sample: Sample) -> None:
+    """Wherever the table's wavelength differs from the exact one, the exact growth at the
+    table's choice is still within 0.5 % of the maximum (no wrong peak is ever picked)."""
     e, t = sample.exact, sample.table
     both = e.grows & t.grows
-    jumps = both & (rel(t.critical_wavelength_m, e.critical_wavelength_m) > 0.01)
-    shortfall = 1.0 - t.growth_rate_w_per_m[jumps] / e.growth_rate_w_per_m[jumps]
-    print(f"\n{jumps.sum()} jumps > 1%; growth shortfall there at most {shortfall.max():.3g}")
-    assert jumps.any()  # the sample does contain such states
-    assert shortfall.max() < 0.015
-    # They are jumps between distinct peaks, not small drifts of one peak.
-    ratio = t.critical_wavelength_m[jumps] / e.critical_wavelength_m[jumps]
-    assert np.all((ratio > 1.2) | (ratio < 1 / 1.2))
+    shortfall = 1.0 - t.growth_rate_w_per_m[both] / e.growth_rate_w_per_m[both]
+    print(f"\ngrowth shortfall at the table's wavelength: at most {shortfall.max():.3g}")
+    assert shortfall.max() < 0.005
+    assert shortfall.min() > -1e-12
 
 
 def test_growth_index_accuracy(sample: Sample) -> None:
@@ -141,8 +136,8 @@ def test_growth_index_accuracy(sample: Sample) -> None:
         f"max {err.max():.3g}"
     )
     assert np.median(err) < 1e-5
-    assert np.percentile(err, 99) < 5e-4
-    assert err.max() < 0.025
+    assert np.percentile(err, 99) < 2e-4
+    assert err.max() < 0.002
     # The table's rate is the exact rate at a wavelength that is not quite the maximiser:
     # never above the maximum the direct model finds.
     assert np.all(t.growth_rate_w_per_m[both] <= e.growth_rate_w_per_m[both] * (1 + 1e-12))
