@@ -49,7 +49,9 @@ def config_dir() -> Path:
     for candidate in candidates:
         if (candidate / "vehicles").is_dir():
             return candidate
-    raise ConfigError("cannot find the preset folder (config/); set CORRUGATION_MONITOR_CONFIG_DIR")
+    raise ConfigError(
+        "cannot find the preset folder (config/); set CORRUGATION_MONITOR_CONFIG_DIR"
+    )
 
 
 def load_yaml(path: Path) -> Any:

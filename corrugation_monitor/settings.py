@@ -81,7 +81,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
         "diagnostics_rate", 1.0, "diagnostics publication rate, Hz", 0.01, 100.0, read_only=True
     ),
     ParamSpec(
-        "evaluation", "table", "'table' (fast, interpolated) or 'exact'", choices=("table", "exact")
+        "evaluation",
+        "table",
+        "'table' (fast, interpolated) or 'exact'",
+        choices=("table", "exact"),
     ),
     ParamSpec("grid_points", 256, "wavelengths in the search grid", 16, 4096),
 )

@@ -159,7 +159,9 @@ def test_small_inertia_tends_to_constant_load(zeta: float) -> None:
         (3.1, 1.0, 5.0, 20e3),
     ],
 )
-def test_dimensionless_inertia_form(zeta: float, inertia: float, speed: float, load: float) -> None:
+def test_dimensionless_inertia_form(
+    zeta: float, inertia: float, speed: float, load: float
+) -> None:
     """Reference: notes section 3, Q1/P1 = C_P / (1 - 8 i g(zeta) / (I_ad zeta^2)) with
     I_ad = I V^2 / (P0 R^3), C_P and g written out here from eq. (36) in total-load form. It
     must equal the package's route (eqs. 35, 41 solved for Omega1, then Q1 = C_P P1 + C_Omega
