@@ -1,0 +1,175 @@
+"""summary.json: what the run was and where on the line it promotes corrugation most.
+
+Distance is the trapezoidal integral of the good speed values. Each speed row carries the
+distance travelled since the previous good speed value (``dx``); a prediction's growth index
+is weighted by that distance, because the rail at that stretch saw the wheel in that state.
+"Accumulated growth" of a stretch is the integral of the positive growth index over it,
+``sum(max(g, 0) dx)`` (m): the fractional amplitude growth per wheel passage, summed along
+the stretch. Its top bins are where this run promotes corrugation most.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..inputs import NS, Channel
+from .run import CODE, PREDICTED, STATUSES, RunResult, version_info
+
+#: length of the stretches of line the run is cut into, m
+BIN_M = 100.0
+TOP_LOCATIONS = 10
+PERCENTILES = (5, 25, 50, 75, 95)
+
+
+def weighted_percentiles(
+    values: NDArray[np.float64], weights: NDArray[np.float64], q: Sequence[float]
+) -> list[float]:
+    """Percentiles of ``values`` weighted by ``weights`` (inverted weighted CDF)."""
+    if values.size == 0 or not weights.sum() > 0:
+        return [float("nan")] * len(q)
+    order = np.argsort(values, kind="stable")
+    v, w = values[order], weights[order]
+    cdf = np.cumsum(w) / w.sum()
+    return [float(v[min(int(np.searchsorted(cdf, p / 100.0)), v.size - 1)]) for p in q]
+
+
+def build_summary(
+    result: RunResult,
+    bag_paths: Sequence[Path],
+    params_file: Path,
+    topics: dict[Channel, str],
+    window: tuple[float | None, float | None],
+) -> dict[str, Any]:
+    c = result.columns
+    t, dx, status = c["time_ns"], c["dx"], c["status"]
+    g, lam = c["growth_index"], c["wavelength"]
+    duration = (result.last_ns - result.first_ns) / NS if result.first_ns >= 0 else 0.0
+    distance = float(dx.sum())
+    predicted = np.isin(status, PREDICTED)
+    inputs: dict[str, Any] = {}
+    for channel in Channel:
+        n = result.messages[channel]
+        inputs[channel.value] = {
+            "topic": topics[channel],
+            "messages": n,
+            "accepted": result.accepted[channel],
+            "rejected": sum(k for (ch, _), k in result.rejected.items() if ch is channel),
+            "mean_rate_hz": n / duration if duration > 0 else None,
+        }
+    rejected: dict[str, dict[str, int]] = {}
+    for (channel, why), n in sorted(result.rejected.items(), key=lambda kv: str(kv[0])):
+        rejected.setdefault(channel.value, {})[why.value] = n
+    rows = {name: int((status == code).sum()) for name, code in CODE.items()}
+    w = dx[predicted]
+    gp = g[predicted]
+    grows = predicted & (status == CODE["ok"])
+    growth = {
+        "distance_with_prediction_m": float(w.sum()),
+        "distance_without_prediction_m": float(dx[~predicted].sum()),
+        "distance_growing_m": float(dx[grows].sum()),
+        "weighted_mean": float((gp * w).sum() / w.sum()) if w.sum() > 0 else None,
+        "weighted_percentiles": dict(
+            zip(
+                (f"p{q}" for q in PERCENTILES),
+                weighted_percentiles(gp, w, PERCENTILES),
+                strict=True,
+            )
+        ),
+        "max": float(gp.max()) if gp.size else None,
+        "histogram": _histogram(gp, w),
+    }
+    wl = {
+        "weighted_percentiles_m": dict(
+            zip(
+                (f"p{q}" for q in PERCENTILES),
+                weighted_percentiles(lam[grows], dx[grows], PERCENTILES),
+                strict=True,
+            )
+        ),
+        "at_window_edge_rows": int(c["at_edge"].sum()),
+    }
+    s = result.settings
+    return {
+        **version_info(),
+        "inputs": [p.name for p in bag_paths],
+        "params_file": str(params_file),
+        "window_s": {"start": window[0], "stop": window[1]},
+        "parameters": s.as_parameters(),
+        "evaluation": {
+            "method": s.evaluation,
+            "grid_points": s.grid_points,
+            "window_m": [s.wavelength_min, s.wavelength_max],
+        },
+        "start_time_ns": result.first_ns if result.first_ns >= 0 else None,
+        "end_time_ns": result.last_ns if result.last_ns >= 0 else None,
+        "duration_s": duration,
+        "distance_m": distance,
+        "input_messages": sum(result.messages.values()),
+        "topics": inputs,
+        "rejected": rejected,
+        "speed_rows": {"total": int(t.size), **{k: v for k, v in rows.items() if v}},
+        "predictions": int(predicted.sum()),
+        "diagnostics": {
+            "messages": result.diagnostics,
+            "by_level": {
+                name: result.diagnostic_levels[level]
+                for level, name in enumerate(("ok", "warn", "error", "stale"))
+            },
+        },
+        "growth_index": growth,
+        "critical_wavelength": wl,
+        "top_locations": top_locations(c),
+        "status_values": list(STATUSES),
+    }
+
+
+def _histogram(values: NDArray[np.float64], weights: NDArray[np.float64]) -> dict[str, Any]:
+    if values.size == 0:
+        return {"edges": [], "distance_m": []}
+    lo, hi = float(values.min()), float(values.max())
+    if hi <= lo:
+        hi = lo + (abs(lo) or 1.0) * 1e-9
+    hist, edges = np.histogram(values, bins=20, range=(lo, hi), weights=weights)
+    return {"edges": edges.tolist(), "distance_m": hist.tolist()}
+
+
+def top_locations(c: dict[str, NDArray[Any]], bin_m: float = BIN_M) -> list[dict[str, Any]]:
+    """The stretches (``bin_m`` long, from the start of the run) with the most accumulated
+    growth, most first; each with its time span, mean speed and typical wavelength."""
+    dist, dx, g, status = c["distance"], c["dx"], c["growth_index"], c["status"]
+    if dist.size == 0:
+        return []
+    predicted = np.isin(status, PREDICTED)
+    positive = np.where(predicted & (g > 0), g, 0.0)
+    # a row's increment belongs to the stretch where it ends
+    which = np.floor(np.maximum(dist, 0.0) / bin_m).astype(np.int64)
+    n_bins = int(which.max()) + 1
+    accumulated = np.bincount(which, weights=positive * dx, minlength=n_bins)
+    covered = np.bincount(which, weights=np.where(predicted, dx, 0.0), minlength=n_bins)
+    order = np.lexsort((np.arange(n_bins), -accumulated))
+    out = []
+    for b in order[:TOP_LOCATIONS].tolist():
+        if not accumulated[b] > 0:
+            break
+        rows = which == b
+        grows = rows & (status == CODE["ok"])
+        t = c["time_ns"][rows]
+        wl = float(np.median(c["wavelength"][grows])) if grows.any() else float("nan")
+        out.append(
+            {
+                "from_m": b * bin_m,
+                "to_m": (b + 1) * bin_m,
+                "accumulated_growth_m": float(accumulated[b]),
+                "mean_growth_index": float(accumulated[b] / covered[b]) if covered[b] else None,
+                "first_time_ns": int(t.min()),
+                "last_time_ns": int(t.max()),
+                "mean_speed_mps": float(np.nanmean(c["speed"][rows])),
+                "median_critical_wavelength_m": wl,
+            }
+        )
+    return out
