@@ -124,6 +124,7 @@ def add_model_arguments(
         "--friction",
         type=positive_float,
         default=DEFAULT_FRICTION,
+        metavar="MU",
         help="friction coefficient for Carter's law and the wheel-slide check "
         "(default: %(default)s)",
     )

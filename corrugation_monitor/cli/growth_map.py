@@ -281,7 +281,7 @@ def build_parser() -> CliParser:
         nargs=2,
         default=list(DEFAULT_SPEED_RANGE),
         metavar=("MIN", "MAX"),
-        help="speed axis, m/s (default: %(default)s)",
+        help="speed axis, m/s (default: {:g} {:g})".format(*DEFAULT_SPEED_RANGE),
     )
     grid.add_argument(
         "--speeds",
@@ -364,11 +364,14 @@ def _growth_map(args: argparse.Namespace) -> int:
             "on it, but the rates in W/m are nominal",
             file=sys.stderr,
         )
+    prefix = Path(args.out)
+    png, csv = Path(f"{prefix}.png"), Path(f"{prefix}.csv")
+    _check_folder("--out", csv)
+    if args.max_line_csv:
+        _check_folder("--max-line-csv", Path(args.max_line_csv))
     speeds = np.linspace(v_lo, v_hi, args.speeds)
     wavelengths = np.linspace(lam_lo, lam_hi, args.wavelengths)
     gm = compute_map(cfg, setup.wheel_load, xi, speeds, wavelengths, _progress_printer())
-    prefix = Path(args.out)
-    png, csv = Path(f"{prefix}.png"), Path(f"{prefix}.csv")
     write_csv(csv, gm, setup)
     if args.max_line_csv:
         write_max_line_csv(Path(args.max_line_csv), gm, setup)
@@ -382,6 +385,13 @@ def _growth_map(args: argparse.Namespace) -> int:
     )
     print(f"growth_map: wrote {png} and {csv} ({speeds.size} x {wavelengths.size}); {where}")
     return 0
+
+
+def _check_folder(flag: str, path: Path) -> None:
+    """Refuse before the work, not after it, an output whose folder does not exist."""
+    folder = path.parent
+    if not folder.is_dir():
+        raise ConfigError(f"{flag}: cannot write {path}: no such folder {folder}")
 
 
 def plot(png: Path, gm: GrowthMap, setup: Setup, title: str | None, dpi: int) -> None:
