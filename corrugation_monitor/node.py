@@ -161,6 +161,10 @@ class MonitorNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         self._settings = self._declare_parameters()
+        self.get_logger().info(
+            f"building the model for vehicle={self._settings.vehicle} "
+            f"track={self._settings.track} ({self._settings.evaluation})"
+        )
         started = time.monotonic()
         try:
             evaluator = build_evaluator(self._settings)
@@ -402,7 +406,10 @@ class MonitorNode(Node):
         for sub in self._subscriptions_by_channel.values():
             for info in self.get_publishers_info_by_topic(sub.topic_name):
                 if info.topic_type != INPUT_TYPE:
-                    node = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+                    if info.node_name == "_NODE_NAME_UNKNOWN_":  # not discovered (yet)
+                        node = "an unknown node"
+                    else:
+                        node = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
                     wrong.append(f"{sub.topic_name}: {info.topic_type} from {node}")
         self._wrong_type = sorted(wrong)
 
