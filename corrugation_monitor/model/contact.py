@@ -154,13 +154,17 @@ def g_function(zeta: ArrayLike) -> ComplexArray:
     z = np.asarray(zeta, dtype=np.float64)
     out = np.empty(z.shape, dtype=np.complex128)
     small = np.abs(z) < _G_SERIES_SWITCH
-    zs = z[small]
-    total = np.zeros(zs.shape, dtype=np.complex128)
-    for n in range(_G_SERIES_TERMS + 1, 1, -1):  # smallest terms first
-        total += -((-1j) ** n) * zs ** (n - 1) / math.factorial(n)
-    out[small] = total
-    zl = z[~small]
-    out[~small] = (1.0 - np.exp(-1j * zl)) / zl - 1j
+    # Each branch only when it has elements: the series loop costs ~50 numpy calls even on
+    # an empty array, most of the time of a one-wavelength evaluation (the live node's).
+    if small.any():
+        zs = z[small]
+        total = np.zeros(zs.shape, dtype=np.complex128)
+        for n in range(_G_SERIES_TERMS + 1, 1, -1):  # smallest terms first
+            total += -((-1j) ** n) * zs ** (n - 1) / math.factorial(n)
+        out[small] = total
+    if not small.all():
+        zl = z[~small]
+        out[~small] = (1.0 - np.exp(-1j * zl)) / zl - 1j
     return out
 
 

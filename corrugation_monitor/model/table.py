@@ -22,6 +22,8 @@ one state alone (the node) or in a batch of thousands (the replay) gets the same
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -65,6 +67,13 @@ class TabulatedModel:
         for j in range(loads.size):  # one batch per load keeps memory modest
             spectra[:, j, :] = model.unit_rate(v[:, j, None], p[:, j, None], self.grid[None, :])
         self.spectra: FloatArray = spectra
+        # Constants of the single-state path (_predict_single), as the batch path computes
+        # them: numpy float64 scalars, so that every operation is the same IEEE operation.
+        self._v_lo, self._v_hi = self.speeds[0], self.speeds[-1]
+        self._v_step = self.speeds[1] - self.speeds[0]
+        self._p_lo, self._p_hi = self.log_loads[0], self.log_loads[-1]
+        self._p_step = self.log_loads[1] - self.log_loads[0]
+        self._log_grid: FloatArray = np.log(self.grid)
 
     def covers(self, speed: FloatArray, load: FloatArray) -> NDArray[np.bool_]:
         """True where a state lies inside the table."""
@@ -181,6 +190,9 @@ class TabulatedModel:
     ) -> BatchPrediction:
         """As :meth:`CorrugationModel.predict_batch`, from the table where it covers the
         state, from the direct model elsewhere."""
+        single = self._predict_single(speed, load, creepage)
+        if single is not None:
+            return single
         v, p, xi = _as_states(speed, load, creepage)
         n = v.size
         lam = np.empty(n)
@@ -207,9 +219,85 @@ class TabulatedModel:
             )
         return self.model._assemble(v, p, xi, lam, rate, edge)
 
+    def _predict_single(
+        self, speed: ArrayLike, load: ArrayLike, creepage: ArrayLike
+    ) -> BatchPrediction | None:
+        """One valid state inside the table (the live node's case), else None.
+
+        The same numbers as the batch path, bit for bit (``test/test_table_single.py``): the
+        same interpolation expression over the same spectrum rows, the maximum by
+        ``np.argmax`` over the fully interpolated row (the batch path's reference, see the
+        module docstring), the parabola of :func:`.growth.parabolic_critical` written for one
+        state with numpy float64 scalars, and the same exact re-evaluation and assembly.
+        What it saves is numpy's per-call overhead on one-element arrays, which dominates a
+        single state in the batch path.
+        """
+        v, p, xi = _scalar(speed), _scalar(load), _scalar(creepage)
+        if v is None or p is None or xi is None:
+            return None
+        # What _as_states refuses (and NaN speed or load) takes the general path, which raises.
+        if not (0.0 < v < math.inf and 0.0 < p < math.inf):
+            return None
+        if xi == math.inf or xi == -math.inf or abs(xi) >= 1.0:
+            return None
+        logp = np.log(p)
+        if not (self._v_lo <= v <= self._v_hi and self._p_lo <= logp <= self._p_hi):
+            return None
+        fv = (v - self._v_lo) / self._v_step
+        fp = (logp - self._p_lo) / self._p_step
+        iv = min(max(int(math.floor(fv)), 0), self.speeds.size - 2)
+        ip = min(max(int(math.floor(fp)), 0), self.log_loads.size - 2)
+        tv = fv - iv
+        tp = fp - ip
+        s = self.spectra
+        row = (1 - tv) * ((1 - tp) * s[iv, ip] + tp * s[iv, ip + 1]) + tv * (
+            (1 - tp) * s[iv + 1, ip] + tp * s[iv + 1, ip + 1]
+        )
+        m = row.size
+        idx = int(np.argmax(row))
+        a, b, c = row[max(idx - 1, 0)], row[idx], row[min(idx + 1, m - 1)]
+        if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+            return None
+        edge = idx == 0 or idx == m - 1
+        lam, rate = self.grid[idx], b
+        if not edge:
+            x_lo, x_mid = self._log_grid[idx - 1], self._log_grid[idx]
+            denom = a - 2.0 * b + c
+            h = x_mid - x_lo
+            shift = 0.5 * h * (a - c) / denom if denom < 0.0 else 0.0
+            shift = min(max(shift, -h), h)
+            lam = np.exp(x_mid + shift)
+            rate = b - 0.25 * (a - c) * shift / h
+        grows = bool(rate > 0.0)
+        v_a = np.array([v])
+        p_a = np.array([p])
+        if grows:
+            # the exact rate at the tabulated maximum, as the batch path re-evaluates it
+            rate_a = self.model.unit_rate(v_a, p_a, np.array([lam]))
+            lam_a = np.array([lam])
+        else:
+            rate_a = np.array([rate])
+            lam_a = np.array([math.nan])
+        return self.model._assemble(
+            v_a, p_a, np.array([xi]), lam_a, rate_a, np.array([edge and grows])
+        )
+
     # Direct-model methods the adapters also need.
     def creepage_from_force(self, force: ArrayLike, load: ArrayLike) -> FloatArray:
         return self.model.creepage_from_force(force, load)
 
     def creepage_from_deceleration(self, deceleration: ArrayLike, load: ArrayLike) -> FloatArray:
         return self.model.creepage_from_deceleration(deceleration, load)
+
+
+def _scalar(x: ArrayLike) -> float | None:
+    """A Python float, numpy float64 scalar or one-element 1-D float64 array as a float."""
+    if x.__class__ is float:
+        return x
+    if isinstance(x, np.ndarray):
+        if x.shape == (1,) and x.dtype == np.float64:
+            return float(x[0])
+        return None
+    if isinstance(x, (np.floating, int)) and not isinstance(x, bool):
+        return float(x)
+    return None
