@@ -27,7 +27,7 @@ from .outputs import (
     write_json,
 )
 from .progress import Progress
-from .reader import DEFAULT_TOPICS, BagSet, ReplayError
+from .reader import DEFAULT_TOPICS, BagSet, ReplayError, decoded, read_ahead
 
 
 def default_params_file() -> Path:
@@ -51,6 +51,12 @@ class Options:
     plots: bool = True
     batch_size: int = 50_000
     progress: bool = True
+    #: read in a helper process (None: when the inputs hold more than READ_AHEAD_FROM)
+    read_ahead: bool | None = None
+
+
+#: input messages from which a second process reads the bags (its start-up costs ~0.5 s)
+READ_AHEAD_FROM = 200_000
 
 
 def load_settings(path: Path) -> MonitorSettings:
@@ -99,8 +105,12 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                     batch_size=options.batch_size,
                     progress=progress.update if progress else None,
                 )
+                ahead = options.read_ahead
+                if ahead is None:
+                    ahead = bags.message_count >= READ_AHEAD_FROM
+                values = (read_ahead if ahead else decoded)(bags, start, stop)
                 try:
-                    result = replay.run(start, stop)
+                    result = replay.run(values)
                 finally:
                     if progress:
                         progress.close()

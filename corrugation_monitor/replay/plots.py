@@ -21,7 +21,7 @@ from ..model.table import TabulatedModel
 from .run import CODE, PREDICTED
 from .summary import BIN_M
 
-MAX_POINTS = 20_000
+MAX_POINTS = 6_000
 _METADATA = {"Software": None}
 
 

@@ -16,6 +16,7 @@ import struct
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import Connection
@@ -233,3 +234,146 @@ class BagSet:
             raise ReplayError(
                 f"{path}: the bag is corrupt or truncated: {_rosbags_message(exc)}"
             ) from None
+
+
+# -- decoded values, in this process or read ahead by a helper process -------------------------
+
+_CHANNELS = tuple(Channel)
+_CODE = {channel: i for i, channel in enumerate(_CHANNELS)}
+#: messages per hand-over from the reading process
+CHUNK = 32768
+
+
+def _bad_payload(channel: Channel, stamp: int, raw: bytes) -> ReplayError:
+    try:
+        decode_float64(raw)
+        detail = "unreadable payload"
+    except ValueError as exc:
+        detail = str(exc)
+    return ReplayError(
+        f"message on the {channel.value} topic at {stamp} ns: {detail} (corrupt bag?)"
+    )
+
+
+def decoded(
+    bags: BagSet, start_ns: int | None, stop_ns: int | None
+) -> Iterator[tuple[Channel, int, float]]:
+    """(channel, log time ns, value) of every input message, in time order."""
+    le = _LE
+    for channel, stamp, raw in bags.messages(start_ns, stop_ns):
+        if raw[1] == 1 and not raw[0] and len(raw) >= 12:
+            yield channel, stamp, le(raw, 4)[0]
+        elif raw[1] == 0 and not raw[0] and len(raw) >= 12:
+            yield channel, stamp, decode_float64(raw)
+        else:
+            raise _bad_payload(channel, stamp, raw)
+
+
+_FRAME = struct.Struct("<cIII")  # kind, then byte lengths of codes, stamps, values/text
+
+
+def _send(out: Any, kind: bytes, *parts: bytes) -> None:
+    lengths = [len(p) for p in parts] + [0] * (3 - len(parts))
+    out.write(_FRAME.pack(kind, *lengths))
+    for part in parts:
+        out.write(part)
+
+
+def read_ahead_main(argv: Sequence[str] | None = None) -> int:
+    """The reading process (``python -m corrugation_monitor.replay.readahead JSON``): decoded
+    values in frames of arrays on stdout, then an end or error frame."""
+    import json
+    import sys
+    from array import array
+
+    spec = json.loads((argv if argv is not None else sys.argv[1:])[0])
+    paths = [Path(p) for p in spec["paths"]]
+    topics = {Channel(k): v for k, v in spec["topics"].items()}
+    out = sys.stdout.buffer
+    codes, stamps, values = array("b"), array("q"), array("d")
+    code = _CODE
+    try:
+        try:
+            with BagSet(paths, topics) as bags:
+                for channel, stamp, value in decoded(bags, spec["start"], spec["stop"]):
+                    codes.append(code[channel])
+                    stamps.append(stamp)
+                    values.append(value)
+                    if len(stamps) >= CHUNK:
+                        _send(out, b"d", codes.tobytes(), stamps.tobytes(), values.tobytes())
+                        codes, stamps, values = array("b"), array("q"), array("d")
+        except ReplayError as exc:
+            _send(out, b"d", codes.tobytes(), stamps.tobytes(), values.tobytes())
+            _send(out, b"e", str(exc).encode())
+            return 0
+        except Exception as exc:  # reported to the replaying process
+            _send(out, b"e", f"reading failed: {type(exc).__name__}: {exc}".encode())
+            return 0
+        _send(out, b"d", codes.tobytes(), stamps.tobytes(), values.tobytes())
+        _send(out, b"z")
+        out.flush()
+    except (BrokenPipeError, KeyboardInterrupt):
+        pass
+    return 0
+
+
+def read_ahead(
+    bags: BagSet, start_ns: int | None, stop_ns: int | None
+) -> Iterator[tuple[Channel, int, float]]:
+    """As :func:`decoded`, with the reading and decoding done by a helper process (a second
+    interpreter running :func:`read_ahead_main`), so that reading the bag (rosbags, pure
+    Python) runs beside the input logic and the outputs on a second core. Same values, same
+    order."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from array import array
+
+    root = str(Path(__file__).resolve().parent.parent.parent)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+    spec = json.dumps(
+        {
+            "paths": [str(p) for p in bags.paths],
+            "topics": {ch.value: t for ch, t in bags.topics.items()},
+            "start": start_ns,
+            "stop": stop_ns,
+        }
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "corrugation_monitor.replay.readahead", spec],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        env=env,
+    )
+    assert proc.stdout is not None
+    stream = proc.stdout
+    channels = _CHANNELS
+
+    def read(n: int) -> bytes:
+        data = stream.read(n) if n else b""
+        if len(data) != n:
+            raise ReplayError("the reading process ended unexpectedly")
+        return data
+
+    try:
+        while True:
+            kind, n_codes, n_stamps, n_values = _FRAME.unpack(read(_FRAME.size))
+            if kind == b"d":
+                codes, stamps, values = array("b"), array("q"), array("d")
+                codes.frombytes(read(n_codes))
+                stamps.frombytes(read(n_stamps))
+                values.frombytes(read(n_values))
+                yield from zip(
+                    [channels[c] for c in codes], stamps.tolist(), values.tolist(), strict=True
+                )
+            elif kind == b"e":
+                raise ReplayError(read(n_codes).decode())
+            else:
+                return
+    finally:
+        stream.close()
+        if proc.poll() is None:
+            proc.terminate()
+        proc.wait(10)

@@ -38,8 +38,8 @@ from ..model.system import BatchPrediction, CorrugationModel, Prediction
 from ..model.table import TabulatedModel
 from ..settings import MonitorSettings
 from .bagwriter import ResultsBag
-from .outputs import CSV_COLUMNS, csv_rows, format_floats
-from .reader import BagSet, ReplayError, decode_float64
+from .outputs import CSV_COLUMNS, csv_rows
+from .reader import BagSet
 
 WAVELENGTH_TOPIC = "/corrugation/critical_wavelength"
 FREQUENCY_TOPIC = "/corrugation/critical_frequency"
@@ -61,8 +61,6 @@ STATUSES = (
 CODE = {name: i for i, name in enumerate(STATUSES)}
 #: codes of the rows with a prediction (a growth index)
 PREDICTED = (CODE["ok"], CODE["no_growth"])
-
-_LE = struct.Struct("<d").unpack_from
 
 
 @dataclass
@@ -161,12 +159,13 @@ class Replay:
         self.diagnostic_levels: Counter[int] = Counter()
 
     # -- the loop ------------------------------------------------------------------------
-    def run(self, start_ns: int | None, stop_ns: int | None) -> RunResult:
+    def run(self, values: Iterator[tuple[Channel, int, float]]) -> RunResult:
+        """Replay ``values`` ((channel, log time ns, value), in time order; see
+        reader.decoded and reader.read_ahead)."""
         self.csv.write(",".join(CSV_COLUMNS) + "\n")
         on_value = self.monitor.on_value
         speed = Channel.SPEED
         request_cls = Request
-        le = _LE
         outcomes: list[Request | Rejection] = []
         stamps: list[int] = []
         messages: Counter[Channel] = Counter()
@@ -174,21 +173,13 @@ class Replay:
         next_tick = -1
         progress = self.progress
         count = 0
-        stream: Iterator[tuple[Channel, int, bytes]] = self.bags.messages(start_ns, stop_ns)
-        for count, (channel, stamp, raw) in enumerate(stream, 1):  # noqa: B007
+        for count, (channel, stamp, value) in enumerate(values, 1):  # noqa: B007
             if stamp >= next_tick:
                 if next_tick < 0:
                     first_ns = next_tick = stamp
                 while next_tick <= stamp:
                     self._tick(next_tick, len(outcomes))
                     next_tick += self.period_ns
-            if raw[1] == 1 and not raw[0]:
-                try:
-                    value = le(raw, 4)[0]
-                except struct.error:
-                    value = self._bad_payload(channel, stamp, raw)
-            else:
-                value = self._bad_payload(channel, stamp, raw)
             outcome = on_value(channel, value, stamp)
             if channel is speed:
                 outcomes.append(outcome)  # type: ignore[arg-type]
@@ -219,14 +210,6 @@ class Replay:
             self.diagnostic_levels,
             self.monitor.evaluator,
         )
-
-    def _bad_payload(self, channel: Channel, stamp: int, raw: bytes) -> float:
-        try:
-            return decode_float64(raw)
-        except ValueError as exc:
-            raise ReplayError(
-                f"message on the {channel.value} topic at {stamp} ns: {exc} (corrupt bag?)"
-            ) from None
 
     def _tick(self, stamp_ns: int, pending_rows: int) -> None:
         state = self.monitor.state
@@ -319,18 +302,9 @@ class Replay:
         distance, dx = self._distance(t, speed, is_req)
         self.csv.write(
             csv_rows(
-                [
-                    list(map(str, t.tolist())),
-                    format_floats(distance),
-                    format_floats(speed),
-                    format_floats(braking),
-                    format_floats(creep),
-                    format_floats(axle),
-                    format_floats(wavelength),
-                    format_floats(frequency),
-                    format_floats(index),
-                    [STATUSES[c] for c in status.tolist()],
-                ]
+                t,
+                (distance, speed, braking, creep, axle, wavelength, frequency, index),
+                [STATUSES[c] for c in status.tolist()],
             )
         )
         c = self.columns
@@ -416,23 +390,22 @@ class Replay:
         ids[last] = self.ids[GROWTH_INDEX_TOPIC]
         stamps[last] = t[p]
         values[last] = index[p]
-        # diagnostics due in this batch go between the outputs, at their time
-        written = 0
+        # the batch's outputs in one block, then the diagnostics due in it (readers order
+        # messages by time; rosbags and the mcap reader both do)
+        self.bag.write_float64(ids, stamps, values)
         row_of_request = np.flatnonzero(status < CODE["rejected_nan"])  # rows with a Request
+        # predictions (what the node's tracker counts) up to and including each request
+        live = ev.index >= 0 if ev is not None else np.zeros(len(requests), dtype=bool)
+        if errors:
+            live &= np.array([not e for e in errors], dtype=bool)
+        predicted_until = np.cumsum(live)
         for tick in self._ticks:
-            pos = int(np.searchsorted(stamps, tick.stamp_ns, side="left"))
-            self.bag.write_float64(ids[written:pos], stamps[written:pos], values[written:pos])
-            written = max(written, pos)
-            self._report(tick, requests, ev, batch, errors, row_of_request)
+            self._report(tick, requests, ev, batch, errors, row_of_request, predicted_until)
         self._ticks = []
-        self.bag.write_float64(ids[written:], stamps[written:], values[written:])
         # carry the last outcome for ticks after this batch
         if requests:
             self._last = self._outcome(len(requests) - 1, requests, ev, batch, errors)
-            evaluated = ev.index >= 0 if ev is not None else np.zeros(0, bool)
-            if errors:
-                evaluated &= np.array([not e for e in errors])
-            self._predictions += int(evaluated.sum())
+            self._predictions += int(predicted_until[-1])
 
     def _outcome(
         self,
@@ -455,16 +428,14 @@ class Replay:
         batch: BatchPrediction | None,
         errors: list[str],
         row_of_request: NDArray[np.intp],
+        predicted_until: NDArray[np.intp],
     ) -> None:
         # the last speed Request before the tick, and how many predictions until then
         local_rows = tick.rows_before - self._rows_done
         k = int(np.searchsorted(row_of_request, local_rows, side="left")) - 1
         if k >= 0:
             req, pred, error = self._outcome(k, requests, ev, batch, errors)
-            live = ev.index[: k + 1] >= 0 if ev is not None else np.zeros(0, bool)
-            if errors:
-                live &= np.array([not e for e in errors[: k + 1]])
-            predictions = self._predictions + int(live.sum())
+            predictions = self._predictions + int(predicted_until[k])
         else:
             req, pred, error = self._last
             predictions = self._predictions
@@ -493,21 +464,54 @@ class Replay:
     def _diagnostic_array(
         self, stamp_ns: int, level: int, message: str, report: Any, kv: list[tuple[str, str]]
     ) -> bytes:
-        ts = self.typestore
-        types = ts.types
-        sec, nsec = divmod(stamp_ns, NS)
-        status = types["diagnostic_msgs/msg/DiagnosticStatus"](
-            level=level,
-            name=report.name,
-            message=message,
-            hardware_id=report.hardware_id,
-            values=[types["diagnostic_msgs/msg/KeyValue"](key=k, value=v) for k, v in kv],
-        )
-        header = types["std_msgs/msg/Header"](
-            stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id=""
-        )
-        msg = types["diagnostic_msgs/msg/DiagnosticArray"](header=header, status=[status])
-        return bytes(ts.serialize_cdr(msg, "diagnostic_msgs/msg/DiagnosticArray"))
+        return diagnostic_array_cdr(stamp_ns, level, report.name, message, report.hardware_id, kv)
+
+
+def diagnostic_array_cdr(
+    stamp_ns: int,
+    level: int,
+    name: str,
+    message: str,
+    hardware_id: str,
+    values: list[tuple[str, str]],
+) -> bytes:
+    """CDR (little endian) of a diagnostic_msgs/msg/DiagnosticArray with one status, stamped
+    ``stamp_ns``: the bytes rosbags' serialize_cdr gives (``test_replay_outputs.py``), built
+    directly because the typestore path costs more than a second of input does to read."""
+    sec, nanosec = divmod(stamp_ns, NS)
+    u32 = _U32
+    pad = _PAD
+
+    def string(text: str) -> bytes:
+        # strings start 4-aligned here: length (with the NUL), text, NUL, padding
+        data = text.encode("utf-8")
+        n = len(data) + 1
+        return u32(n) + data + pad[n & 3]
+
+    parts = [
+        b"\x00\x01\x00\x00",
+        struct.pack("<iI", sec, nanosec),
+        b"\x01\x00\x00\x00\x00\x00\x00\x00",  # frame_id "" (length 1, NUL, pad)
+        u32(1),  # one status
+        bytes((level, 0, 0, 0)),  # level, then padding to the name's length
+        string(name),
+        string(message),
+        string(hardware_id),
+        u32(len(values)),
+    ]
+    for key, value in values:
+        parts.append(string(key))
+        parts.append(string(value))
+    out = b"".join(parts)
+    if values:  # no padding after the message's last string
+        n = len(values[-1][1].encode("utf-8")) + 1
+        out = out[: len(out) - (-n % 4)]
+    return out
+
+
+#: NUL and padding after a string of n bytes with its NUL, by n mod 4
+_PAD = (b"\x00", b"\x00\x00\x00\x00", b"\x00\x00\x00", b"\x00\x00")
+_U32 = struct.Struct("<I").pack
 
 
 def version_info() -> dict[str, str]:

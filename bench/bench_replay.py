@@ -1,0 +1,131 @@
+"""Replay throughput against a bare rosbags read of the same topics (not a timed test).
+
+    python bench/bench_replay.py [--messages 1000000] [--keep DIR]
+
+Builds a long run (the sample scenario repeated back to back until it holds at least
+``--messages`` input messages), then, in one process and on the same file:
+
+1. bare read: rosbags AnyReader over the three input topics, deserialize_cdr of every message
+   (nothing else);
+2. replay: the whole tool (cli.run: input logic per message, batched table evaluation,
+   predictions.csv, results bag, summary.json, both figures).
+
+Prints messages/s of both and their ratio (goal: replay >= 0.8 x bare read), then the
+accuracy of the tabulated evaluation the replay uses against the direct model, on a sample of
+the run's own states.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from corrugation_monitor.inputs import build_evaluator  # noqa: E402
+from corrugation_monitor.replay import cli, sample  # noqa: E402
+
+
+def bare_read(bag: Path) -> tuple[int, float]:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    started = time.perf_counter()
+    n = 0
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        conns = [c for c in reader.connections if c.topic in sample.TOPICS]
+        deserialize = reader.deserialize
+        for conn, _, raw in reader.messages(conns):
+            deserialize(raw, conn.msgtype)
+            n += 1
+    return n, time.perf_counter() - started
+
+
+def accuracy(out: Path, settings_file: Path, n: int = 4000) -> dict[str, float]:
+    """Tabulated (what the replay used) against direct evaluation on n rows of the run."""
+    import csv
+
+    settings = cli.load_settings(settings_file)
+    table = build_evaluator(settings)
+    direct = table.model  # type: ignore[union-attr]
+    rows = []
+    with (out / "predictions.csv").open() as f:
+        for row in csv.DictReader(f):
+            if row["status"] in ("ok", "no_growth"):
+                rows.append(row)
+    pick = np.linspace(0, len(rows) - 1, min(n, len(rows))).astype(int)
+    v = np.array([float(rows[i]["speed_mps"]) for i in pick])
+    p = np.array([float(rows[i]["axle_load_n"]) for i in pick]) / 2
+    xi = np.array([float(rows[i]["creepage"]) for i in pick])
+    lam_t = np.array([float(rows[i]["critical_wavelength_m"] or "nan") for i in pick])
+    g_t = np.array([float(rows[i]["growth_index"]) for i in pick])
+    d = direct.predict_batch(v, p, xi)
+    both = np.isfinite(lam_t) & np.isfinite(d.critical_wavelength_m)
+    rel_lam = np.abs(lam_t[both] / d.critical_wavelength_m[both] - 1)
+    rel_g = np.abs(g_t - d.growth_index) / np.maximum(np.abs(d.growth_index), 1e-300)
+    return {
+        "states": float(len(pick)),
+        "wavelength_rel_median": float(np.median(rel_lam)),
+        "wavelength_rel_p99": float(np.percentile(rel_lam, 99)),
+        "wavelength_rel_max": float(rel_lam.max()),
+        "growth_index_rel_median": float(np.median(rel_g)),
+        "growth_index_rel_p99": float(np.percentile(rel_g, 99)),
+        "growth_index_rel_max": float(rel_g.max()),
+        "grows_disagree": float(np.sum(np.isfinite(lam_t) != np.isfinite(d.critical_wavelength_m))),
+    }
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--messages", type=int, default=1_000_000)
+    p.add_argument("--keep", type=Path, help="build the run and outputs here and keep them")
+    args = p.parse_args()
+    per_run = sample.scenario().stamps.size
+    repeat = -(-args.messages // per_run)
+    work = args.keep or Path(tempfile.mkdtemp(prefix="bench_replay_"))
+    work.mkdir(parents=True, exist_ok=True)
+    bag, out = work / "long_run", work / "out"
+    shutil.rmtree(bag, ignore_errors=True)
+    shutil.rmtree(out, ignore_errors=True)
+    params = ROOT / "config" / "monitor.yaml"
+    try:
+        t = time.perf_counter()
+        sample.write_bag(bag, sample.scenario(repeat=repeat))
+        print(f"built {bag} ({repeat} x the sample run) in {time.perf_counter() - t:.1f} s")
+        bare_read(bag)  # warm the page cache: both measurements read from memory
+        n_bare, t_bare = bare_read(bag)
+        t = time.perf_counter()
+        summary = cli.run(cli.Options(bags=[bag], out=out, params_file=params, progress=False))
+        t_replay = time.perf_counter() - t
+        n_replay = int(summary["input_messages"])
+        assert n_replay == n_bare, (n_replay, n_bare)
+        rate_bare, rate_replay = n_bare / t_bare, n_replay / t_replay
+        print(f"input messages        {n_bare}")
+        print(f"bare rosbags read     {rate_bare:12,.0f} msg/s  ({t_bare:.2f} s)")
+        print(f"replay (whole tool)   {rate_replay:12,.0f} msg/s  ({t_replay:.2f} s)")
+        print(f"ratio replay/bare     {rate_replay / rate_bare:.3f}   (goal >= 0.8)")
+        print(f"predictions           {summary['predictions']} of {summary['speed_rows']['total']}")
+        acc = accuracy(out, params)
+        print(
+            f"table vs direct on {acc['states']:.0f} of the run's states: critical wavelength "
+            f"rel. error median {acc['wavelength_rel_median']:.1e}, p99 "
+            f"{acc['wavelength_rel_p99']:.1e}, max {acc['wavelength_rel_max']:.1e}; growth index "
+            f"median {acc['growth_index_rel_median']:.1e}, p99 {acc['growth_index_rel_p99']:.1e}, "
+            f"max {acc['growth_index_rel_max']:.1e}; grows/does not grow disagree on "
+            f"{acc['grows_disagree']:.0f}"
+        )
+    finally:
+        if args.keep is None:
+            shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
