@@ -38,9 +38,16 @@ class Channel(enum.Enum):
     BRAKING = "braking"
     AXLE_LOAD = "axle_load"
 
+    # Members are singletons compared by identity, so the identity hash is a valid one; it is
+    # computed in C, where Enum's own __hash__ (hash of the name) runs Python code on every
+    # dict look-up of the input state, several per message.
+    __hash__ = object.__hash__
+
 
 class Rejection(enum.Enum):
     """Why a raw value was refused."""
+
+    __hash__ = object.__hash__  # see Channel
 
     NOT_A_NUMBER = "nan"
     INFINITE = "infinite"
