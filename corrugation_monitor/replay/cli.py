@@ -114,6 +114,13 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                 finally:
                     if progress:
                         progress.close()
+                read = sum(result.messages.values())
+                if start is None and stop is None and read != bags.message_count:
+                    raise ReplayError(
+                        f"{', '.join(str(p) for p in bags.paths)}: read {read} messages on the "
+                        f"input topics where the bag's index lists {bags.message_count}: "
+                        "the bag is corrupt or truncated"
+                    )
                 if _hook:
                     _hook("written")
             summary = build_summary(

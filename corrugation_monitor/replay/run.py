@@ -346,7 +346,8 @@ class Replay:
             tt = np.concatenate(([pt], vt))
             vs = np.concatenate(([pv], vv))
             step = 0.5 * (vs[1:] + vs[:-1]) * (np.diff(tt) / NS)
-            cum = pd + np.cumsum(step)
+            # one running sum over the whole run, whatever the batches
+            cum = np.cumsum(np.concatenate(([pd], step)))[1:]
             dx[rows] = step
             distance[rows] = cum
             self._prev_valid = (int(vt[-1]), float(vv[-1]), float(cum[-1]))
