@@ -78,7 +78,9 @@ def accuracy(out: Path, settings_file: Path, n: int = 4000) -> dict[str, float]:
         "growth_index_rel_median": float(np.median(rel_g)),
         "growth_index_rel_p99": float(np.percentile(rel_g, 99)),
         "growth_index_rel_max": float(rel_g.max()),
-        "grows_disagree": float(np.sum(np.isfinite(lam_t) != np.isfinite(d.critical_wavelength_m))),
+        "grows_disagree": float(
+            np.sum(np.isfinite(lam_t) != np.isfinite(d.critical_wavelength_m))
+        ),
     }
 
 
@@ -111,7 +113,9 @@ def main() -> int:
         print(f"bare rosbags read     {rate_bare:12,.0f} msg/s  ({t_bare:.2f} s)")
         print(f"replay (whole tool)   {rate_replay:12,.0f} msg/s  ({t_replay:.2f} s)")
         print(f"ratio replay/bare     {rate_replay / rate_bare:.3f}   (goal >= 0.8)")
-        print(f"predictions           {summary['predictions']} of {summary['speed_rows']['total']}")
+        print(
+            f"predictions           {summary['predictions']} of {summary['speed_rows']['total']}"
+        )
         acc = accuracy(out, params)
         print(
             f"table vs direct on {acc['states']:.0f} of the run's states: critical wavelength "
