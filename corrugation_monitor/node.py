@@ -37,6 +37,7 @@ if __name__ == "__main__" or os.path.basename(sys.argv[0]) == "monitor_node":
     signal.signal(signal.SIGINT, _exit_quietly)
     signal.signal(signal.SIGTERM, _exit_quietly)
 
+import gc  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
@@ -466,6 +467,9 @@ def main(args: Sequence[str] | None = None) -> int:
     status = 0
     try:
         node = MonitorNode()
+        # Everything made while starting (modules, the table) lives as long as the process:
+        # keep it out of the garbage collector's full passes, which would pause a callback.
+        gc.freeze()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -232,7 +232,10 @@ class CorrugationModel:
         coeffs = transient_coefficients(zeta, 1.0, p, v, r, a0, cfg.contact.load_exponent)
         spin = spin_per_normal_load(coeffs, omega, cfg.vehicle.wheel_inertia, r, cfg.regime)
         d1_per_p1 = dissipation_per_normal_load(coeffs, spin)
-        omega_b = np.broadcast_to(omega, d1_per_p1.shape)
+        # (one state at one wavelength, the live node's case, needs no broadcast)
+        omega_b = (
+            omega if omega.shape == d1_per_p1.shape else np.broadcast_to(omega, d1_per_p1.shape)
+        )
         p1_per_delta = normal_load_per_profile(
             cfg.track.receptance(np.ascontiguousarray(omega_b)),
             self.contact_stiffness(p),
@@ -290,12 +293,20 @@ class CorrugationModel:
         unit_edge: NDArray[np.bool_],
     ) -> BatchPrediction:
         """Scale unit-creepage maxima by xi0^2 and attach the state's contact quantities."""
-        sliding = np.isnan(xi) | (np.abs(xi) >= self.saturation_creepage(p))
+        # a0 once: saturation_creepage and contact_width, written out on it
+        a0 = self.contact_half_length(p)
+        saturation = np.asarray(
+            self.config.friction * a0 / self.config.vehicle.wheel_radius, float
+        )
+        sliding = np.isnan(xi) | (np.abs(xi) >= saturation)
         xi2 = np.where(sliding, np.nan, xi**2)
         rate = unit_rate * xi2
         grows = (rate > 0.0) & ~sliding
         wavelength = np.where(grows, unit_wavelength, np.nan)
-        width = self.contact_width(p)
+        width = np.asarray(
+            implied_width(1.0, self.config.vehicle.wheel_radius, self._e_star, 1.0) * p / a0**2,
+            np.float64,
+        )
         index = np.where(
             sliding, np.nan, growth_index(rate, self.config.wear_coefficient, v, width)
         )
@@ -312,7 +323,7 @@ class CorrugationModel:
             grows=grows,
             at_window_edge=unit_edge & grows,
             sliding=sliding,
-            contact_half_length_m=self.contact_half_length(p),
+            contact_half_length_m=a0,
             contact_stiffness_n_per_m=self.contact_stiffness(p),
             contact_width_m=width,
             dimensionless_inertia=dimensionless_inertia(

@@ -1,0 +1,418 @@
+"""Benchmark: monitor_node against a bare rclpy republisher, in one run on this machine.
+
+Both nodes run at the same time as separate processes, each in its own namespace, on a
+domain of their own (localhost-only discovery). This script measures
+
+* input-to-output latency, ping-pong: publish one ``speed`` message, wait for the answer
+  on ``corrugation/growth_index`` (the last of the node's outputs for a speed message), repeat;
+  the samples alternate between the two nodes, so that both see the same machine load (this
+  machine is shared); p50 and p99 over the samples of each;
+* the highest sustained ``speed`` rate without a growing backlog: the rate is stepped up; at
+  each step messages are sent, evenly paced, for a few seconds; the step is sustained when at
+  least 99.5 % of them are answered and the answers stop within 50 ms of the last input
+  (a node that falls behind keeps answering from its queue, or drops). One node at a time;
+  the other is idle meanwhile.
+
+The bare node subscribes ``speed`` with the monitor's input QoS and republishes each value on
+``corrugation/growth_index`` with its output QoS: what rclpy alone costs. The monitor is the
+installed ``monitor_node`` (found through the ament index, as ``ros2 run`` would), or
+``python -m corrugation_monitor.node`` when it is not installed; braking and axle load are
+sent once and ``max_input_age`` is raised so every speed message is evaluated.
+
+Goal (issue 3): monitor p99 latency within 1.5x of the bare node's, and >= 1 kHz sustained.
+This is a measurement, not a test: it prints, and exits 0 unless a node failed to start.
+
+    python bench/bench_node.py [--samples 3000] [--step-seconds 2] [--max-rate 12000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+OUT_TOPIC = "corrugation/growth_index"
+PACKAGE = "corrugation_monitor"
+
+
+# ------------------------------------------------------------------------------------------
+# The bare node (run as `bench_node.py --bare`)
+# ------------------------------------------------------------------------------------------
+
+
+def run_bare() -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+    from std_msgs.msg import Float64
+
+    sys.path.insert(0, str(ROOT))
+    from corrugation_monitor.node import INPUT_QOS, OUTPUT_QOS
+
+    rclpy.init(args=sys.argv)
+    node = Node("bare_republisher")
+    pub = node.create_publisher(Float64, OUT_TOPIC, OUTPUT_QOS)
+
+    def on_speed(msg: Any) -> None:
+        pub.publish(Float64(data=msg.data))
+
+    node.create_subscription(Float64, "speed", on_speed, INPUT_QOS)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+# ------------------------------------------------------------------------------------------
+# Driving a node
+# ------------------------------------------------------------------------------------------
+
+
+def monitor_command() -> list[str]:
+    """monitor_node as `ros2 run` would start it, else the module from this checkout."""
+    if shutil.which("ros2"):
+        with contextlib.suppress(Exception):
+            from ament_index_python.packages import get_package_prefix
+
+            get_package_prefix(PACKAGE)
+            return ["ros2", "run", PACKAGE, "monitor_node"]
+    with contextlib.suppress(Exception):
+        from ament_index_python.packages import get_package_prefix
+
+        path = Path(get_package_prefix(PACKAGE)) / "lib" / PACKAGE / "monitor_node"
+        if os.access(path, os.X_OK):
+            return [str(path)]
+    return [sys.executable, "-m", "corrugation_monitor.node"]
+
+
+def params_file() -> str:
+    with contextlib.suppress(Exception):
+        from ament_index_python.packages import get_package_share_directory
+
+        path = Path(get_package_share_directory(PACKAGE)) / "config" / "monitor.yaml"
+        if path.is_file():
+            return str(path)
+    return str(ROOT / "config" / "monitor.yaml")
+
+
+@contextlib.contextmanager
+def process(command: list[str], log: Path) -> Iterator[subprocess.Popen[bytes]]:
+    env = dict(os.environ)
+    env.setdefault("PYTHONPATH", str(ROOT))
+    with open(log, "wb") as out:
+        proc = subprocess.Popen(
+            command,
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env=env,
+            cwd=ROOT,
+            start_new_session=True,
+        )
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+@dataclass
+class RateStep:
+    target: float
+    sent: int
+    received: int
+    achieved: float  #: sent / duration, Hz
+    drain_ms: float  #: last answer after the last input, ms
+
+    @property
+    def sustained(self) -> bool:
+        return self.received >= 0.995 * self.sent and self.drain_ms < 50.0
+
+
+@dataclass
+class Result:
+    name: str
+    latencies_ms: list[float]
+    steps: list[RateStep]
+
+    def percentile(self, q: float) -> float:
+        data = sorted(self.latencies_ms)
+        return data[min(len(data) - 1, round(q / 100 * (len(data) - 1)))]
+
+    @property
+    def max_rate(self) -> float:
+        ok = [s.achieved for s in self.steps if s.sustained]
+        return max(ok) if ok else 0.0
+
+
+class Target:
+    """One node under test, as seen from the client: its topics in its namespace."""
+
+    def __init__(self, client: Client, name: str, namespace: str) -> None:
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        self.name = name
+        node = client.node
+        F = client.Float64
+        self.speed = node.create_publisher(F, f"{namespace}/speed", 100)
+        self.braking = node.create_publisher(F, f"{namespace}/braking", 10)
+        self.axle_load = node.create_publisher(F, f"{namespace}/axle_load", 10)
+        self.count = 0
+        self.last_receipt = 0.0
+        node.create_subscription(
+            F,
+            f"{namespace}/{OUT_TOPIC}",
+            self._on_output,
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+        )
+
+    def _on_output(self, msg: Any) -> None:
+        self.last_receipt = time.perf_counter()
+        self.count += 1
+
+
+class Client:
+    """One rclpy participant driving every target."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from std_msgs.msg import Float64
+
+        self.Float64 = Float64
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("bench_client", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+    def spin_until(self, predicate: Any, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > deadline:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def prime(self, target: Target, proc: subprocess.Popen[bytes], log: Path) -> None:
+        """Until the node answers a speed message (it is up, matched and evaluating)."""
+        deadline = time.monotonic() + 60.0
+        while True:
+            if proc.poll() is not None:
+                raise RuntimeError(f"node exited with {proc.returncode}:\n{log.read_text()}")
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"node never answered:\n{log.read_text()}")
+            target.braking.publish(self.Float64(data=0.002))
+            target.axle_load.publish(self.Float64(data=100e3))
+            start = target.count
+            target.speed.publish(self.Float64(data=20.0))
+            if self.spin_until(lambda start=start: target.count > start, 0.5):
+                return
+
+    def ping(self, target: Target, value: float) -> float | None:
+        """One round trip, ms; None if the answer was lost (best effort)."""
+        start = target.count
+        msg = self.Float64(data=value)
+        t0 = time.perf_counter()
+        target.speed.publish(msg)
+        while target.count == start:
+            self.executor.spin_once(timeout_sec=1.0)
+            if target.count == start and time.perf_counter() - t0 > 1.0:
+                return None
+        return (target.last_receipt - t0) * 1e3
+
+    def latency(
+        self, targets: list[Target], samples: int, warmup: int = 200
+    ) -> dict[str, list[float]]:
+        """Interleaved ping-pong: sample i goes to every target in turn (order alternating)."""
+        out: dict[str, list[float]] = {t.name: [] for t in targets}
+        for i in range(warmup + samples):
+            value = 20.0 + 0.01 * (i % 500)
+            for target in targets if i % 2 else targets[::-1]:
+                ms = self.ping(target, value)
+                if ms is not None and i >= warmup:
+                    out[target.name].append(ms)
+        return out
+
+    def rate_step(self, target: Target, rate: float, seconds: float) -> RateStep:
+        # settle: nothing in flight
+        self.spin_until(lambda: False, 0.2)
+        period = 1.0 / rate
+        n = max(1, round(rate * seconds))
+        start_count = target.count
+        t_start = time.perf_counter()
+        next_send = t_start
+        sent = 0
+        last_send = t_start
+        F = self.Float64
+        while sent < n:
+            now = time.perf_counter()
+            if now >= next_send:
+                target.speed.publish(F(data=20.0 + 0.01 * (sent % 500)))
+                sent += 1
+                last_send = now
+                next_send += period
+                if next_send < now - 10 * period:  # cannot keep pace: do not burst
+                    next_send = now
+            else:
+                self.executor.spin_once(timeout_sec=max(0.0, next_send - now))
+        duration = last_send - t_start
+        # drain: wait for answers until 0.5 s of silence
+        quiet_until = time.perf_counter() + 0.5
+        seen = target.count
+        while time.perf_counter() < quiet_until:
+            self.executor.spin_once(timeout_sec=0.05)
+            if target.count != seen:
+                seen = target.count
+                quiet_until = time.perf_counter() + 0.5
+        received = target.count - start_count
+        drain = max(0.0, target.last_receipt - last_send) * 1e3
+        return RateStep(rate, n, received, n / duration if duration > 0 else rate, drain)
+
+    def max_rate(self, target: Target, step_seconds: float, max_rate: float) -> list[RateStep]:
+        steps: list[RateStep] = []
+        rate = 250.0
+        while rate <= max_rate:
+            step = self.rate_step(target, rate, step_seconds)
+            steps.append(step)
+            print(
+                f"  {target.name:8s} {rate:7.0f} Hz: sent {step.sent} at {step.achieved:7.0f} "
+                f"Hz, answered {step.received} ({100 * step.received / step.sent:5.1f} "
+                f"%), drain {step.drain_ms:6.1f} ms -> "
+                f"{'ok' if step.sustained else 'backlog/drops'}",
+                flush=True,
+            )
+            if not step.sustained or step.achieved < 0.9 * rate:
+                break  # the node, or this client, is at its limit
+            rate *= 2.0 if rate < 2000 else 1.5
+        return steps
+
+
+def measure(
+    commands: dict[str, tuple[str, list[str]]], samples: int, step_seconds: float, max_rate: float
+) -> list[Result]:
+    """Start every node (name -> (namespace, command)), then measure them."""
+    with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
+        procs = {}
+        for name, (_namespace, command) in commands.items():
+            log = Path(tmp) / f"{name}.log"
+            procs[name] = (stack.enter_context(process(command, log)), log)
+        client = Client()
+        stack.callback(client.close)
+        targets = [Target(client, name, ns) for name, (ns, _) in commands.items()]
+        for target in targets:
+            client.prime(target, *procs[target.name])
+        print(f"latency: {samples} interleaved round trips per node ...", flush=True)
+        latencies = client.latency(targets, samples)
+        results = []
+        for target in targets:
+            steps = client.max_rate(target, step_seconds, max_rate)
+            results.append(Result(target.name, latencies[target.name], steps))
+        for name, (proc, log) in procs.items():
+            if proc.poll() is not None:
+                raise RuntimeError(f"{name} died during the run:\n{log.read_text()}")
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--bare", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--samples", type=int, default=3000, help="latency samples per node")
+    parser.add_argument("--step-seconds", type=float, default=2.0, help="seconds per rate step")
+    parser.add_argument("--max-rate", type=float, default=12000.0, help="highest rate tried, Hz")
+    args, _ros_args = parser.parse_known_args(argv)
+    if args.bare:
+        return run_bare()
+
+    with contextlib.ExitStack() as stack:
+        if "ROS_DOMAIN_ID" not in os.environ:
+            with contextlib.suppress(ImportError):
+                import domain_coordinator
+
+                os.environ["ROS_DOMAIN_ID"] = str(
+                    stack.enter_context(domain_coordinator.domain_id())
+                )
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        os.environ["ROS_STATIC_PEERS"] = ""
+        os.environ.pop("ROS_LOCALHOST_ONLY", None)
+
+        monitor = monitor_command() + [
+            "--ros-args",
+            "--params-file",
+            params_file(),
+            "-p",
+            "max_input_age:=3600.0",
+            "-r",
+            "__ns:=/bench_monitor",
+            "--log-level",
+            "warn",
+        ]
+        bare = [
+            sys.executable,
+            str(Path(__file__).resolve()),
+            "--bare",
+            "--ros-args",
+            "-r",
+            "__ns:=/bench_bare",
+        ]
+        print(f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')}, {os.cpu_count()} CPUs")
+        print(f"monitor: {' '.join(monitor)}")
+        results = measure(
+            {"bare": ("/bench_bare", bare), "monitor": ("/bench_monitor", monitor)},
+            args.samples,
+            args.step_seconds,
+            args.max_rate,
+        )
+
+    bare_r, mon_r = results
+    print()
+    print(f"{'node':10s} {'p50 ms':>8s} {'p99 ms':>8s} {'samples':>8s} {'max rate Hz':>12s}")
+    for r in results:
+        print(
+            f"{r.name:10s} {r.percentile(50):8.3f} {r.percentile(99):8.3f} "
+            f"{len(r.latencies_ms):8d} {r.max_rate:12.0f}"
+        )
+    p99_ratio = mon_r.percentile(99) / bare_r.percentile(99)
+    p50_ratio = mon_r.percentile(50) / bare_r.percentile(50)
+    rate_ratio = mon_r.max_rate / bare_r.max_rate if bare_r.max_rate else float("nan")
+    print(
+        f"ratio monitor/bare: p50 {p50_ratio:.2f}x, p99 {p99_ratio:.2f}x, "
+        f"max rate {rate_ratio:.2f}x"
+    )
+    print(
+        f"goal p99 <= 1.5x bare: {'met' if p99_ratio <= 1.5 else 'NOT met'}; "
+        f"goal >= 1000 Hz sustained: {'met' if mon_r.max_rate >= 1000 else 'NOT met'}"
+    )
+    print(f"monitor mean latency {statistics.fmean(mon_r.latencies_ms):.3f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
