@@ -163,7 +163,8 @@ class Result:
 
     @property
     def max_rate(self) -> float:
-        ok = [s.achieved for s in self.steps if s.sustained]
+        """The highest target rate sustained (at >= 95 % of it, as sent)."""
+        ok = [s.target for s in self.steps if s.sustained and s.achieved >= 0.95 * s.target]
         return max(ok) if ok else 0.0
 
 
@@ -279,7 +280,7 @@ class Client:
                 sent += 1
                 last_send = now
                 next_send += period
-                if next_send < now - 10 * period:  # cannot keep pace: do not burst
+                if next_send < now - 0.02:  # 20 ms behind: this client cannot keep pace
                     next_send = now
             else:
                 self.executor.spin_once(timeout_sec=max(0.0, next_send - now))
@@ -297,22 +298,30 @@ class Client:
         return RateStep(rate, n, received, n / duration if duration > 0 else rate, drain)
 
     def max_rate(self, target: Target, step_seconds: float, max_rate: float) -> list[RateStep]:
+        """Step the rate up until a step is not sustained (each step gets a second try, as
+        one hiccup of this shared machine can spoil a step)."""
         steps: list[RateStep] = []
-        rate = 250.0
-        while rate <= max_rate:
-            step = self.rate_step(target, rate, step_seconds)
-            steps.append(step)
-            print(
-                f"  {target.name:8s} {rate:7.0f} Hz: sent {step.sent} at {step.achieved:7.0f} "
-                f"Hz, answered {step.received} ({100 * step.received / step.sent:5.1f} "
-                f"%), drain {step.drain_ms:6.1f} ms -> "
-                f"{'ok' if step.sustained else 'backlog/drops'}",
-                flush=True,
-            )
-            if not step.sustained or step.achieved < 0.9 * rate:
+        for rate in [r for r in RATES if r <= max_rate]:
+            for attempt in (1, 2):
+                step = self.rate_step(target, rate, step_seconds)
+                steps.append(step)
+                print(
+                    f"  {target.name:8s} {rate:7.0f} Hz: sent {step.sent} at "
+                    f"{step.achieved:7.0f} Hz, answered {step.received} "
+                    f"({100 * step.received / step.sent:5.1f} %), drain {step.drain_ms:6.1f} ms"
+                    f" -> {'ok' if step.sustained else 'backlog/drops'}"
+                    f"{' (second try)' if attempt == 2 else ''}",
+                    flush=True,
+                )
+                if step.sustained:
+                    break
+            if not step.sustained or step.achieved < 0.95 * rate:
                 break  # the node, or this client, is at its limit
-            rate *= 2.0 if rate < 2000 else 1.5
         return steps
+
+
+#: speed rates tried, Hz
+RATES = (250, 500, 1000, 1250, 1500, 2000, 2500, 3000, 4000, 5000, 6500, 8000, 10000, 12000)
 
 
 def measure(

@@ -184,6 +184,7 @@ class MonitorNode(Node):
         self._withheld_logged: str | None = None
         self._ros_clock = self.get_clock()
 
+        self._out = Float64()
         self._pub_wavelength = self.create_publisher(Float64, WAVELENGTH_TOPIC, OUTPUT_QOS)
         self._pub_frequency = self.create_publisher(Float64, FREQUENCY_TOPIC, OUTPUT_QOS)
         self._pub_index = self.create_publisher(Float64, GROWTH_INDEX_TOPIC, OUTPUT_QOS)
@@ -357,10 +358,14 @@ class MonitorNode(Node):
         if prediction.sliding:
             self._log_withheld("wheel_slide", f"creepage {prediction.creepage:.3g}")
             return
+        out = self._out  # publish() serialises at once: one message object serves them all
         if prediction.grows:
-            self._pub_wavelength.publish(Float64(data=prediction.critical_wavelength_m))
-            self._pub_frequency.publish(Float64(data=prediction.critical_frequency_hz))
-        self._pub_index.publish(Float64(data=prediction.growth_index))
+            out.data = prediction.critical_wavelength_m
+            self._pub_wavelength.publish(out)
+            out.data = prediction.critical_frequency_hz
+            self._pub_frequency.publish(out)
+        out.data = prediction.growth_index
+        self._pub_index.publish(out)
         self._log_withheld("", "")
 
     def _log_withheld(self, reason: str, detail: str) -> None:
