@@ -320,6 +320,34 @@ def test_bad_values_are_refused_and_counted(start_node, link, tmp_path):
     assert link.predict(20.0) == good  # the good state was kept
 
 
+def test_best_effort_and_reliable_publishers_are_both_heard(start_node, link, tmp_path):
+    from rclpy.qos import qos_profile_sensor_data
+
+    start(start_node, tmp_path)
+    link.wait_ready()
+    link.set_input(AXLE_LOAD, 100e3)  # from a reliable publisher
+    with RosTestClient("sensor_driver") as sensor:  # best effort, as sensor drivers publish
+        sensor.publisher(BRAKING, qos=qos_profile_sensor_data)
+        sensor.publisher(SPEED, qos=qos_profile_sensor_data)
+        sensor.wait_for_subscribers(SPEED, timeout=30)
+        want = library_prediction({}, 22.0, 0.0025, 100e3)
+
+        def braking_seen() -> bool:
+            sensor.publish(BRAKING, 0.0025)
+            st = link.latest_status()
+            return st is not None and shown(st.values.get("braking", ""), 0.0025)
+
+        assert link.spin_until(braking_seen, 20.0), link.latest_status()
+        link.clear()
+
+        def answered() -> bool:
+            sensor.publish(SPEED, 22.0)
+            return bool(link.values(GROWTH_INDEX))
+
+        assert link.spin_until(answered, 20.0), link.latest_status()
+        assert link.values(GROWTH_INDEX)[-1] == want.growth_index
+
+
 def test_burst_of_10000_mixed_messages(start_node, link, tmp_path):
     node, _ = start(start_node, tmp_path)
     link.wait_ready()
