@@ -163,8 +163,8 @@ class Result:
 
     @property
     def max_rate(self) -> float:
-        """The highest target rate sustained (at >= 95 % of it, as sent)."""
-        ok = [s.target for s in self.steps if s.sustained and s.achieved >= 0.95 * s.target]
+        """The highest rate sustained, as actually sent."""
+        ok = [s.achieved for s in self.steps if s.sustained]
         return max(ok) if ok else 0.0
 
 
@@ -298,9 +298,11 @@ class Client:
         return RateStep(rate, n, received, n / duration if duration > 0 else rate, drain)
 
     def max_rate(self, target: Target, step_seconds: float, max_rate: float) -> list[RateStep]:
-        """Step the rate up until a step is not sustained (each step gets a second try, as
-        one hiccup of this shared machine can spoil a step)."""
+        """Step the target rate up until a step is not sustained (each step gets a second
+        try, as one hiccup of this shared machine can spoil a step), or until this client
+        cannot send faster."""
         steps: list[RateStep] = []
+        best = 0.0
         for rate in [r for r in RATES if r <= max_rate]:
             for attempt in (1, 2):
                 step = self.rate_step(target, rate, step_seconds)
@@ -315,8 +317,12 @@ class Client:
                 )
                 if step.sustained:
                     break
-            if not step.sustained or step.achieved < 0.95 * rate:
-                break  # the node, or this client, is at its limit
+            if not step.sustained:
+                break
+            if step.achieved < 1.05 * best:
+                print(f"  {target.name:8s} this client sends no faster: stopping here")
+                break
+            best = max(best, step.achieved)
         return steps
 
 

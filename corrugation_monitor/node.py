@@ -225,11 +225,7 @@ class MonitorNode(Node):
     def _declare_parameters(self) -> MonitorSettings:
         overrides: dict[str, Parameter] = getattr(self, "_parameter_overrides", {})
         unknown = sorted(
-            name
-            for name in overrides
-            if name not in _SPECS
-            and name not in _ROS_OWN_PARAMETERS
-            and not name.startswith("qos_overrides.")
+            name for name in overrides if name not in _SPECS and name not in _ROS_OWN_PARAMETERS
         )
         if unknown:
             raise StartupError(f"{unknown[0]}: unknown parameter (known: see docs/node.md)")
@@ -380,10 +376,16 @@ class MonitorNode(Node):
 
     def _on_time_jump(self, jump: TimeJump) -> None:
         try:
-            settings = self._settings
-            self._monitor = Monitor(settings, self._monitor.evaluator)
+            old = self._monitor
+            fresh = Monitor(self._settings, old.evaluator)
+            fresh.state.accepted = Counter(old.state.accepted)
+            fresh.state.rejected = Counter(old.state.rejected)
+            fresh.state.last_rejection = old.state.last_rejection
+            fresh.slides = old.slides
+            self._monitor = fresh
             self._last_raw.clear()
-            self._tracker = DiagnosticTracker()
+            tracker = self._tracker
+            tracker.last_request, tracker.last_prediction, tracker.last_error = None, None, ""
             self.get_logger().info(
                 f"clock jumped back by {-jump.delta.nanoseconds / 1e9:.3g} s: input state reset"
             )
