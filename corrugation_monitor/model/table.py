@@ -11,12 +11,13 @@ evaluation is measured by the tests (see ``test/test_table.py``).
 
 Finding the maximum of the interpolated spectrum does not need the whole interpolated
 spectrum of every state (that costs ``len(grid)`` interpolations per state, most of a batch's
-time). Within one table cell the interpolated spectrum is bilinear in the cell coordinates,
-``S = c0 + c1 t_P + c2 t_V + c3 t_V t_P``, so :meth:`TabulatedModel.critical` groups the
-states by cell, screens every wavelength of a group with one small matrix product, and
-re-evaluates with the interpolation formula only the wavelengths that come within a rounding
-margin of the screened maximum. The maximum, its neighbours and so every output are the same
-numbers, bit for bit, as the full interpolation gives (``test/test_replay_evaluation.py``):
+time). Within one table cell the interpolation is a convex combination of the cell's four
+corner spectra, so a wavelength whose largest corner value falls short of some other
+wavelength's smallest corner value cannot be the maximum anywhere in the cell.
+:meth:`TabulatedModel.critical` keeps, per cell, the wavelengths that can (a dozen or two of
+the 256, found once), and interpolates each state only at those, with the interpolation
+formula itself. The maximum, its neighbours and so every output are the same numbers, bit
+for bit, as the full interpolation gives (``test/test_table.py``):
 one state alone (the node) or in a batch of thousands (the replay) gets the same answer.
 """
 
@@ -130,49 +131,64 @@ class TabulatedModel:
             np.float64,
         )
 
+    def _candidates(self) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """Per table cell, the grid indices that can hold the maximum of the interpolated
+        spectrum somewhere in the cell, ascending (padded with the last one), and how many.
+
+        Inside a cell the interpolation is a convex combination of the four corner spectra,
+        so at every point ``min_corners S_j <= S_j <= max_corners S_j``: index ``j`` can be
+        the maximum only if its largest corner value reaches the largest smallest-corner
+        value of any index. The margin covers the interpolation formula's rounding."""
+        cached = getattr(self, "_candidate_cache", None)
+        if cached is not None:
+            return cached  # type: ignore[no-any-return]
+        s = self.spectra
+        m = self.grid.size
+        c00, c01, c10, c11 = s[:-1, :-1], s[:-1, 1:], s[1:, :-1], s[1:, 1:]
+        upper = np.maximum(np.maximum(c00, c01), np.maximum(c10, c11)).reshape(-1, m)
+        least = np.minimum(np.minimum(c00, c01), np.minimum(c10, c11)).reshape(-1, m)
+        lower = least.max(axis=1, keepdims=True)
+        scale = np.maximum(np.abs(upper), np.abs(least)).max(axis=1)
+        mask = upper >= lower - 1e-11 * scale[:, None]
+        counts = mask.sum(axis=1).astype(np.intp)
+        first = np.argsort(~mask, axis=1, kind="stable")[:, : int(counts.max())]
+        slot = np.arange(first.shape[1])[None, :]
+        last = first[np.arange(first.shape[0]), counts - 1][:, None]
+        candidates = np.where(slot < counts[:, None], first, last).astype(np.intp)
+        self._candidate_cache = (candidates, counts)
+        return candidates, counts
+
     def critical(self, speed: FloatArray, load: FloatArray) -> CriticalSearch:
-        """``find_critical(grid, unit_spectrum(speed, load), None)``, without interpolating
-        the whole spectrum of each state (see the module docstring); states must be inside
-        the table."""
+        """``find_critical(grid, unit_spectrum(speed, load), None)``, interpolating each
+        state's spectrum only at its cell's candidate indices (see :meth:`_candidates`):
+        the same maximum, neighbours and numbers, bit for bit; states must be inside the
+        table."""
         n, m = speed.size, self.grid.size
         iv, ip, tv, tp = self._cells(speed, load)
-        n_p = self.log_loads.size - 1
-        cell = iv * n_p + ip
-        order = np.argsort(cell, kind="stable")
-        sorted_cells = cell[order]
-        starts = np.flatnonzero(np.r_[True, sorted_cells[1:] != sorted_cells[:-1]])
-        ends = np.r_[starts[1:], n]
-        s = self.spectra
-        pair_rows: list[NDArray[np.intp]] = []
-        pair_cols: list[NDArray[np.intp]] = []
-        for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
-            rows = order[a:b]
-            i, k = int(iv[rows[0]]), int(ip[rows[0]])
-            c00, c01, c10, c11 = s[i, k], s[i, k + 1], s[i + 1, k], s[i + 1, k + 1]
-            coeffs = np.stack((c00, c01 - c00, c10 - c00, c00 - c01 - c10 + c11))
-            u, w = tv[rows], tp[rows]
-            screen = np.stack((np.ones_like(u), w, u, u * w), axis=1) @ coeffs
-            # Both the screen and the interpolation formula are within a few ulps of the
-            # exact bilinear value; every wavelength that can be the maximum of the formula
-            # is within this margin of the screened maximum.
-            margin = 1e-11 * float(np.max(np.abs((c00, c01, c10, c11))))
-            near = screen >= screen.max(axis=1, keepdims=True) - margin
-            r, c = np.nonzero(near)
-            pair_rows.append(rows[r])
-            pair_cols.append(c)
-        rows_all = np.concatenate(pair_rows)
-        cols_all = np.concatenate(pair_cols)
-        values = self._interpolate(
-            iv[rows_all], ip[rows_all], tv[rows_all], tp[rows_all], cols_all
-        )
-        # per state the largest value, the lowest index among equal ones (np.argmax's rule)
-        pick = np.lexsort((cols_all, -values, rows_all))
-        first = np.r_[True, rows_all[pick][1:] != rows_all[pick][:-1]]
-        chosen = pick[first]
+        cell = iv * (self.log_loads.size - 1) + ip
+        candidates, counts = self._candidates()
+        k = counts[cell]
+        order = np.argsort(k, kind="stable")
+        k_sorted = k[order]
         idx = np.empty(n, dtype=np.intp)
-        idx[rows_all[chosen]] = cols_all[chosen]
         best = np.empty(n)
-        best[rows_all[chosen]] = values[chosen]
+        # states in buckets of similar candidate counts, each padded to its largest
+        width = 8
+        start = 0
+        while start < n:
+            while width < k_sorted[start]:
+                width *= 2
+            stop = int(np.searchsorted(k_sorted, width, side="right"))
+            rows = order[start:stop]
+            cols = candidates[cell[rows], : min(width, candidates.shape[1])]
+            values = self._interpolate(
+                iv[rows, None], ip[rows, None], tv[rows, None], tp[rows, None], cols
+            )
+            pick = np.argmax(values, axis=1)  # first maximum: the lowest index, as np.argmax
+            r = np.arange(rows.size)
+            idx[rows] = cols[r, pick]
+            best[rows] = values[r, pick]
+            start = stop
         lo, hi = np.maximum(idx - 1, 0), np.minimum(idx + 1, m - 1)
         return parabolic_critical(
             self.grid,
