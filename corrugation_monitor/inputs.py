@@ -350,18 +350,31 @@ class Monitor:
         index = np.full(len(requests), -1, dtype=np.intp)
         if not live:
             return Evaluated(requests, None, index)
-        v = np.array([requests[i].speed for i in live])
-        axle = np.array([requests[i].axle_load for i in live])
-        brk = np.array([requests[i].braking for i in live])
-        wheel = 0.5 * axle
+        batch = self.evaluate_states(
+            np.array([requests[i].speed for i in live]),
+            np.array([requests[i].axle_load for i in live]),
+            np.array([requests[i].braking for i in live]),
+        )
+        index[live] = np.arange(len(live))
+        return Evaluated(requests, batch, index)
+
+    def evaluate_states(
+        self,
+        speed: NDArray[np.float64],
+        axle_load: NDArray[np.float64],
+        braking: NDArray[np.float64],
+    ) -> BatchPrediction:
+        """What :meth:`evaluate` does with the live requests, from their speed (m/s), axle load
+        (N) and braking value (SI, braking mode units) as arrays: for a caller that keeps the
+        requests as columns (the replay tool)."""
+        wheel = 0.5 * axle_load
         mode = self.settings.braking_mode
         if mode is BrakingInput.CREEPAGE:
-            xi = brk
+            xi = braking
         elif mode is BrakingInput.FORCE:
-            xi = self.evaluator.creepage_from_force(brk, wheel)
+            xi = self.evaluator.creepage_from_force(braking, wheel)
         else:
-            xi = self.evaluator.creepage_from_deceleration(brk, wheel)
-        batch = self.evaluator.predict_batch(v, wheel, xi)
-        index[live] = np.arange(len(live))
+            xi = self.evaluator.creepage_from_deceleration(braking, wheel)
+        batch = self.evaluator.predict_batch(speed, wheel, xi)
         self.slides += int(batch.sliding.sum())
-        return Evaluated(requests, batch, index)
+        return batch
