@@ -28,6 +28,7 @@ from .outputs import (
 )
 from .progress import Progress
 from .reader import DEFAULT_TOPICS, BagSet, ReplayError, decoded, read_ahead
+from .stage import input_stage
 
 
 def default_params_file() -> Path:
@@ -86,6 +87,13 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                 stop = base + round(options.stop_s * NS)
             if start is not None and stop is not None and stop <= start:
                 raise ReplayError("--stop must be after --start")
+        ahead = options.read_ahead
+        if ahead is None:
+            ahead = bags.message_count >= READ_AHEAD_FROM
+        # the reading process starts now, and reads while the evaluator is built here
+        reading = read_ahead(bags, params_file, start, stop, options.batch_size) if ahead else None
+        if reading is not None:
+            bags.on_close(reading.close)  # however this ends
         try:
             evaluator = build_evaluator(settings)
         except (ConfigError, ValueError, OSError) as exc:
@@ -102,15 +110,16 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                     csv,
                     bag,
                     evaluator,
-                    batch_size=options.batch_size,
                     progress=progress.update if progress else None,
                 )
-                ahead = options.read_ahead
-                if ahead is None:
-                    ahead = bags.message_count >= READ_AHEAD_FROM
-                values = (read_ahead if ahead else decoded)(bags, start, stop)
+                if reading is not None:
+                    chunks: Any = reading
+                else:
+                    chunks = input_stage(
+                        decoded(bags, start, stop), settings, chunk_rows=options.batch_size
+                    )
                 try:
-                    result = replay.run(values)
+                    result = replay.run(chunks)
                 finally:
                     if progress:
                         progress.close()

@@ -76,13 +76,8 @@ def run_report(path: Path, c: dict[str, NDArray[Any]], title: str) -> None:
         which = np.floor(np.maximum(c["distance"], 0.0) / BIN_M).astype(np.int64)
         positive = np.where(predicted & (c["growth_index"] > 0), c["growth_index"], 0.0)
         acc = np.bincount(which, weights=positive * c["dx"])
-        ax.bar(
-            (np.arange(acc.size) + 0.5) * BIN_M / 1000.0,
-            acc,
-            width=BIN_M / 1000.0 * 0.9,
-            color="tab:gray",
-            alpha=0.35,
-        )
+        edges = np.arange(acc.size + 1) * BIN_M / 1000.0
+        ax.stairs(acc, edges, fill=True, color="tab:gray", alpha=0.35)  # one artist per run
     ax.set_ylabel(f"growth per {BIN_M:g} m, m")
     axes[-1, 0].set_xlabel("time since start, s")
     axes[-1, 1].set_xlabel("distance, km")

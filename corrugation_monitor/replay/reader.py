@@ -102,6 +102,7 @@ class BagSet:
         self.paths = [Path(p) for p in paths]
         self.topics = {ch: _normalise(t) for ch, t in topics.items()}
         self._readers: list[AnyReader] = []
+        self._on_close: list[Any] = []
         self.bags: list[InputBag] = []
         #: per reader: the connections to read and the channel of each connection id
         self._selected: list[tuple[list[Connection], dict[int, Channel]]] = []
@@ -117,7 +118,14 @@ class BagSet:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def on_close(self, callback: Any) -> None:
+        """Call ``callback()`` when the bags are closed (helpers that read them)."""
+        self._on_close.append(callback)
+
     def close(self) -> None:
+        callbacks, self._on_close = self._on_close, []
+        for callback in callbacks:
+            callback()
         readers, self._readers = self._readers, []
         for reader in readers:
             try:
@@ -238,11 +246,6 @@ class BagSet:
 
 # -- decoded values, in this process or read ahead by a helper process -------------------------
 
-_CHANNELS = tuple(Channel)
-_CODE = {channel: i for i, channel in enumerate(_CHANNELS)}
-#: messages per hand-over from the reading process
-CHUNK = 32768
-
 
 def _bad_payload(channel: Channel, stamp: int, raw: bytes) -> ReplayError:
     try:
@@ -269,111 +272,105 @@ def decoded(
             raise _bad_payload(channel, stamp, raw)
 
 
-_FRAME = struct.Struct("<cIII")  # kind, then byte lengths of codes, stamps, values/text
-
-
-def _send(out: Any, kind: bytes, *parts: bytes) -> None:
-    lengths = [len(p) for p in parts] + [0] * (3 - len(parts))
-    out.write(_FRAME.pack(kind, *lengths))
-    for part in parts:
-        out.write(part)
-
-
 def read_ahead_main(argv: Sequence[str] | None = None) -> int:
-    """The reading process (``python -m corrugation_monitor.replay.readahead JSON``): decoded
-    values in frames of arrays on stdout, then an end or error frame."""
+    """The reading process (``python -m corrugation_monitor.replay.readahead JSON``): reads
+    and decodes the bags and runs the input stage, writing its chunks to stdout (pickled),
+    then an end or an error record."""
     import json
+    import pickle
     import sys
-    from array import array
+
+    from ..settings import MonitorSettings, load_params_file
+    from .stage import input_stage
 
     spec = json.loads((argv if argv is not None else sys.argv[1:])[0])
     paths = [Path(p) for p in spec["paths"]]
     topics = {Channel(k): v for k, v in spec["topics"].items()}
     out = sys.stdout.buffer
-    codes, stamps, values = array("b"), array("q"), array("d")
-    code = _CODE
     try:
         try:
+            settings = MonitorSettings.from_parameters(load_params_file(Path(spec["params_file"])))
             with BagSet(paths, topics) as bags:
-                for channel, stamp, value in decoded(bags, spec["start"], spec["stop"]):
-                    codes.append(code[channel])
-                    stamps.append(stamp)
-                    values.append(value)
-                    if len(stamps) >= CHUNK:
-                        _send(out, b"d", codes.tobytes(), stamps.tobytes(), values.tobytes())
-                        codes, stamps, values = array("b"), array("q"), array("d")
+                values = decoded(bags, spec["start"], spec["stop"])
+                for chunk in input_stage(values, settings, chunk_rows=spec["chunk_rows"]):
+                    pickle.dump(("chunk", chunk), out, protocol=5)
         except ReplayError as exc:
-            _send(out, b"d", codes.tobytes(), stamps.tobytes(), values.tobytes())
-            _send(out, b"e", str(exc).encode())
+            pickle.dump(("error", str(exc)), out, protocol=5)
             return 0
         except Exception as exc:  # reported to the replaying process
-            _send(out, b"e", f"reading failed: {type(exc).__name__}: {exc}".encode())
+            pickle.dump(("error", f"reading failed: {type(exc).__name__}: {exc}"), out)
             return 0
-        _send(out, b"d", codes.tobytes(), stamps.tobytes(), values.tobytes())
-        _send(out, b"z")
+        pickle.dump(("end", ""), out, protocol=5)
         out.flush()
     except (BrokenPipeError, KeyboardInterrupt):
         pass
     return 0
 
 
-def read_ahead(
-    bags: BagSet, start_ns: int | None, stop_ns: int | None
-) -> Iterator[tuple[Channel, int, float]]:
-    """As :func:`decoded`, with the reading and decoding done by a helper process (a second
-    interpreter running :func:`read_ahead_main`), so that reading the bag (rosbags, pure
-    Python) runs beside the input logic and the outputs on a second core. Same values, same
-    order."""
-    import json
-    import os
-    import subprocess
-    import sys
-    from array import array
+class read_ahead:  # noqa: N801 - used like the generator function it replaced
+    """The input stage's chunks (stage.input_stage over :func:`decoded`), computed by a
+    helper process (a second interpreter running :func:`read_ahead_main`), so that reading
+    the bag and the per-message input logic (pure Python, rosbags and the node's code) run
+    on one core while the evaluation and the outputs run on another. The same chunks as in
+    this process, in the same order. The process starts at once (it can read while this one
+    builds the evaluator); iterate to get the chunks; ``close()`` ends it."""
 
-    root = str(Path(__file__).resolve().parent.parent.parent)
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
-    spec = json.dumps(
-        {
-            "paths": [str(p) for p in bags.paths],
-            "topics": {ch.value: t for ch, t in bags.topics.items()},
-            "start": start_ns,
-            "stop": stop_ns,
-        }
-    )
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "corrugation_monitor.replay.readahead", spec],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        env=env,
-    )
-    assert proc.stdout is not None
-    stream = proc.stdout
-    channels = _CHANNELS
+    def __init__(
+        self,
+        bags: BagSet,
+        params_file: Path,
+        start_ns: int | None,
+        stop_ns: int | None,
+        chunk_rows: int = 50_000,
+    ) -> None:
+        import json
+        import os
+        import subprocess
+        import sys
 
-    def read(n: int) -> bytes:
-        data = stream.read(n) if n else b""
-        if len(data) != n:
-            raise ReplayError("the reading process ended unexpectedly")
-        return data
+        root = str(Path(__file__).resolve().parent.parent.parent)
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+        spec = json.dumps(
+            {
+                "paths": [str(p) for p in bags.paths],
+                "topics": {ch.value: t for ch, t in bags.topics.items()},
+                "start": start_ns,
+                "stop": stop_ns,
+                "params_file": str(params_file),
+                "chunk_rows": chunk_rows,
+            }
+        )
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "corrugation_monitor.replay.readahead", spec],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            env=env,
+        )
 
-    try:
-        while True:
-            kind, n_codes, n_stamps, n_values = _FRAME.unpack(read(_FRAME.size))
-            if kind == b"d":
-                codes, stamps, values = array("b"), array("q"), array("d")
-                codes.frombytes(read(n_codes))
-                stamps.frombytes(read(n_stamps))
-                values.frombytes(read(n_values))
-                yield from zip(
-                    [channels[c] for c in codes], stamps.tolist(), values.tolist(), strict=True
-                )
-            elif kind == b"e":
-                raise ReplayError(read(n_codes).decode())
-            else:
-                return
-    finally:
-        stream.close()
-        if proc.poll() is None:
-            proc.terminate()
-        proc.wait(10)
+    def __iter__(self) -> Iterator[Any]:
+        import pickle
+
+        stream = self.proc.stdout
+        assert stream is not None
+        try:
+            while True:
+                try:
+                    kind, payload = pickle.load(stream)
+                except (EOFError, pickle.UnpicklingError):
+                    raise ReplayError("the reading process ended unexpectedly") from None
+                if kind == "chunk":
+                    yield payload
+                elif kind == "error":
+                    raise ReplayError(payload)
+                else:
+                    return
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        if self.proc.stdout is not None:
+            self.proc.stdout.close()
+        if self.proc.poll() is None:
+            self.proc.terminate()
+        self.proc.wait(10)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import struct
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -33,32 +33,20 @@ from numpy.typing import NDArray
 
 from .. import __version__
 from ..diagnostics import DiagnosticTracker
-from ..inputs import NS, Channel, Evaluated, InputState, Monitor, Rejection, Request
+from ..inputs import NS, Channel, InputState, Monitor, Rejection, Request
 from ..model.system import BatchPrediction, CorrugationModel, Prediction
 from ..model.table import TabulatedModel
 from ..settings import MonitorSettings
 from .bagwriter import ResultsBag
 from .outputs import CSV_COLUMNS, csv_rows
 from .reader import BagSet
+from .stage import CODE, LIVE, STATUSES, InputChunk, Tick
 
 WAVELENGTH_TOPIC = "/corrugation/critical_wavelength"
 FREQUENCY_TOPIC = "/corrugation/critical_frequency"
 GROWTH_INDEX_TOPIC = "/corrugation/growth_index"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
-#: status column values, in the order of their codes
-STATUSES = (
-    "ok",
-    "no_growth",
-    "sliding",
-    "standstill",
-    "no_axle_load",
-    "stale_axle_load",
-    "no_braking",
-    "stale_braking",
-    "error",
-) + tuple(f"rejected_{r.value}" for r in Rejection)
-CODE = {name: i for i, name in enumerate(STATUSES)}
 #: codes of the rows with a prediction (a growth index)
 PREDICTED = (CODE["ok"], CODE["no_growth"])
 
@@ -94,17 +82,6 @@ class Columns:
 
 
 @dataclass
-class _Tick:
-    """A diagnostics report due at ``stamp_ns``: the input state then."""
-
-    stamp_ns: int
-    latest: dict[Channel, Any]
-    rejected: Counter[tuple[Channel, Rejection]]
-    #: speed outcomes (CSV rows) before it
-    rows_before: int
-
-
-@dataclass
 class RunResult:
     settings: MonitorSettings
     columns: dict[str, NDArray[Any]]
@@ -130,7 +107,6 @@ class Replay:
         bag: ResultsBag,
         evaluator: CorrugationModel | TabulatedModel,
         *,
-        batch_size: int = 50_000,
         progress: Callable[[int], None] | None = None,
     ) -> None:
         self.settings = settings
@@ -139,7 +115,6 @@ class Replay:
         self.bag = bag
         self.monitor = Monitor(settings, evaluator)
         self.tracker = DiagnosticTracker()
-        self.batch_size = batch_size
         self.progress = progress
         self.columns = Columns()
         self.typestore = bag.typestore
@@ -148,102 +123,68 @@ class Replay:
             for topic in (WAVELENGTH_TOPIC, FREQUENCY_TOPIC, GROWTH_INDEX_TOPIC)
         }
         bag.add_topic(DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray")
-        self.period_ns = max(1, round(NS / settings.diagnostics_rate))
         # carried from batch to batch
-        self._rows_done = 0
         self._predictions = 0
         self._last: tuple[Request | None, Prediction | None, str] = (None, None, "")
         self._prev_valid: tuple[int, float, float] | None = None  # (t, v, distance)
-        self._ticks: list[_Tick] = []
+        self._errors: dict[int, str] = {}
         self.diagnostics = 0
         self.diagnostic_levels: Counter[int] = Counter()
 
     # -- the loop ------------------------------------------------------------------------
-    def run(self, values: Iterator[tuple[Channel, int, float]]) -> RunResult:
-        """Replay ``values`` ((channel, log time ns, value), in time order; see
-        reader.decoded and reader.read_ahead)."""
+    def run(self, chunks: Iterable[InputChunk]) -> RunResult:
+        """Evaluate and write the speed rows of ``chunks`` (see stage.input_stage, in this
+        process or in the reading one)."""
         self.csv.write(",".join(CSV_COLUMNS) + "\n")
-        on_value = self.monitor.on_value
-        speed = Channel.SPEED
-        request_cls = Request
-        outcomes: list[Request | Rejection] = []
-        stamps: list[int] = []
-        messages: Counter[Channel] = Counter()
-        first_ns = last_ns = -1
-        next_tick = -1
-        progress = self.progress
-        count = 0
-        for count, (channel, stamp, value) in enumerate(values, 1):  # noqa: B007
-            if stamp >= next_tick:
-                if next_tick < 0:
-                    first_ns = next_tick = stamp
-                while next_tick <= stamp:
-                    self._tick(next_tick, len(outcomes))
-                    next_tick += self.period_ns
-            outcome = on_value(channel, value, stamp)
-            if channel is speed:
-                outcomes.append(outcome)  # type: ignore[arg-type]
-                stamps.append(stamp)
-                if len(outcomes) >= self.batch_size:
-                    self._flush(outcomes, stamps, request_cls)
-                    outcomes, stamps = [], []
-            if progress is not None and not count & 8191:
-                progress(count)
-            last_ns = stamp
-        self._flush(outcomes, stamps, request_cls)
-        if progress is not None:
-            progress(count)
-        state = self.monitor.state
-        total = Counter(state.accepted)
-        for (ch, _), n in state.rejected.items():
-            total[ch] += n
-        messages.update(total)
+        end: dict[str, Any] | None = None
+        for chunk in chunks:
+            self._flush(chunk)
+            end = chunk.end
+            if self.progress is not None:
+                self.progress(chunk.messages_read)
+        assert end is not None, "the input stage ended without its last chunk"
+        messages: Counter[Channel] = Counter(end["accepted"])
+        for (ch, _), n in end["rejected"].items():
+            messages[ch] += n
         return RunResult(
             self.settings,
             self.columns.arrays(),
-            Counter(state.accepted),
-            Counter(state.rejected),
+            Counter(end["accepted"]),
+            Counter(end["rejected"]),
             messages,
-            first_ns,
-            last_ns,
+            end["first_ns"],
+            end["last_ns"],
             self.diagnostics,
             self.diagnostic_levels,
             self.monitor.evaluator,
         )
 
-    def _tick(self, stamp_ns: int, pending_rows: int) -> None:
-        state = self.monitor.state
-        self._ticks.append(
-            _Tick(
-                stamp_ns,
-                dict(state.latest),
-                Counter(state.rejected),
-                self._rows_done + pending_rows,
-            )
-        )
-
-    # -- one batch -----------------------------------------------------------------------
-    def _evaluate(self, requests: list[Request]) -> tuple[Evaluated, list[str]]:
-        """Monitor.evaluate on the batch; if it fails, one at a time as the node would, so
-        that one bad state costs only its own prediction (its error is kept)."""
+    # -- one chunk -----------------------------------------------------------------------
+    def _evaluate(
+        self, speed: NDArray[np.float64], axle: NDArray[np.float64], braking: NDArray[np.float64]
+    ) -> tuple[BatchPrediction | None, list[str]]:
+        """Monitor.evaluate_states on the chunk's live rows; if that fails, one state at a
+        time as the node would, so that one bad state costs only its own prediction (its
+        error is kept; its row gets no prediction)."""
+        if not speed.size:
+            return None, []
         try:
-            return self.monitor.evaluate(requests), []
+            return self.monitor.evaluate_states(speed, axle, braking), []
         except Exception:
             pass
-        errors = [""] * len(requests)
+        errors = [""] * speed.size
         parts: list[BatchPrediction] = []
-        index = np.full(len(requests), -1, dtype=np.intp)
-        for i, r in enumerate(requests):
+        for i in range(speed.size):
             try:
-                ev = self.monitor.evaluate([r])
+                parts.append(
+                    self.monitor.evaluate_states(
+                        speed[i : i + 1], axle[i : i + 1], braking[i : i + 1]
+                    )
+                )
             except Exception as exc:
                 errors[i] = f"{type(exc).__name__}: {exc}"
-                continue
-            if ev.batch is not None:
-                index[i] = sum(len(p) for p in parts)
-                parts.append(ev.batch)
         if not parts:
-            return Evaluated(requests, None, index), errors
+            return None, errors
         merged = {
             name: np.concatenate([getattr(p, name) for p in parts])
             for name in BatchPrediction.__dataclass_fields__
@@ -252,54 +193,49 @@ class Replay:
         batch = BatchPrediction(
             **merged, wheel_inertia_kg_m2=parts[0].wheel_inertia_kg_m2, regime=parts[0].regime
         )
-        return Evaluated(requests, batch, index), errors
+        return batch, errors
 
-    def _flush(self, outcomes: list[Any], stamps: list[int], request_cls: type) -> None:
-        n = len(outcomes)
+    def _flush(self, chunk: InputChunk) -> None:
+        n = len(chunk)
         nan = math.nan
-        t = np.array(stamps, dtype=np.int64)
-        is_req = np.fromiter((o.__class__ is request_cls for o in outcomes), bool, n)
-        req_rows = np.flatnonzero(is_req)
-        requests: list[Request] = [outcomes[i] for i in req_rows.tolist()]
-        speed = np.full(n, nan)
-        braking = np.full(n, nan)
-        axle = np.full(n, nan)
-        status = np.empty(n, dtype=np.int8)
-        for i in np.flatnonzero(~is_req).tolist():
-            status[i] = CODE[f"rejected_{outcomes[i].value}"]
-        speed[req_rows] = [r.speed for r in requests]
-        braking[req_rows] = [r.braking for r in requests]
-        axle[req_rows] = [r.axle_load for r in requests]
-        withheld = [r.withheld for r in requests]
-        ev, errors = self._evaluate(requests) if requests else (None, [])
+        t = chunk.time_ns
+        kind = chunk.kind
+        live_rows = np.flatnonzero(kind == LIVE)
+        batch, errors = self._evaluate(
+            chunk.speed[live_rows], chunk.axle_load[live_rows], chunk.braking[live_rows]
+        )
+        # where each live row's prediction is in the batch (-1: evaluation failed)
+        batch_index = np.full(n, -1, dtype=np.intp)
+        if errors:
+            ok = np.array([not e for e in errors], dtype=bool)
+            batch_index[live_rows[ok]] = np.arange(int(ok.sum()))
+            kind = kind.copy()
+            kind[live_rows[~ok]] = CODE["error"]
+            self._errors.update({int(live_rows[i]): e for i, e in enumerate(errors) if e})
+        else:
+            batch_index[live_rows] = np.arange(live_rows.size)
+        status = np.where(kind == LIVE, 0, kind).astype(np.int8)
         creep = np.full(n, nan)
         wavelength = np.full(n, nan)
         frequency = np.full(n, nan)
         index = np.full(n, nan)
         at_edge = np.zeros(n, dtype=bool)
-        ev_rows = np.zeros(0, dtype=np.intp)
-        batch = ev.batch if ev is not None else None
-        if ev is not None:
-            for k, w in enumerate(withheld):
-                if w is not None:
-                    status[req_rows[k]] = CODE[w.value]
-                elif errors and errors[k]:
-                    status[req_rows[k]] = CODE["error"]
-            live = ev.index >= 0
-            ev_rows = req_rows[live]
-            if batch is not None:
-                bi = ev.index[live]
-                creep[ev_rows] = batch.creepage[bi]
-                wavelength[ev_rows] = batch.critical_wavelength_m[bi]
-                frequency[ev_rows] = batch.critical_frequency_hz[bi]
-                index[ev_rows] = batch.growth_index[bi]
-                at_edge[ev_rows] = batch.at_window_edge[bi]
-                status[ev_rows] = np.where(
-                    batch.sliding[bi],
-                    CODE["sliding"],
-                    np.where(batch.grows[bi], CODE["ok"], CODE["no_growth"]),
-                )
-        distance, dx = self._distance(t, speed, is_req)
+        ev_rows = np.flatnonzero(batch_index >= 0)
+        if batch is not None and ev_rows.size:
+            bi = batch_index[ev_rows]
+            creep[ev_rows] = batch.creepage[bi]
+            wavelength[ev_rows] = batch.critical_wavelength_m[bi]
+            frequency[ev_rows] = batch.critical_frequency_hz[bi]
+            index[ev_rows] = batch.growth_index[bi]
+            at_edge[ev_rows] = batch.at_window_edge[bi]
+            status[ev_rows] = np.where(
+                batch.sliding[bi],
+                CODE["sliding"],
+                np.where(batch.grows[bi], CODE["ok"], CODE["no_growth"]),
+            )
+        speed, braking, axle = chunk.speed, chunk.braking, chunk.axle_load
+        valid = status < CODE["rejected_nan"]  # rows with a good speed value
+        distance, dx = self._distance(t, speed, valid)
         self.csv.write(
             csv_rows(
                 t,
@@ -323,8 +259,8 @@ class Replay:
             ("status", status),
         ):
             getattr(c, name).append(arr)
-        self._write_bag(t, status, wavelength, frequency, index, requests, ev, batch, errors)
-        self._rows_done += n
+        self._write_bag(chunk, t, status, wavelength, frequency, index, batch, batch_index)
+        self._errors = {}
 
     def _distance(
         self, t: NDArray[np.int64], v: NDArray[np.float64], valid: NDArray[np.bool_]
@@ -359,15 +295,14 @@ class Replay:
 
     def _write_bag(
         self,
+        chunk: InputChunk,
         t: NDArray[np.int64],
         status: NDArray[np.int8],
         wavelength: NDArray[np.float64],
         frequency: NDArray[np.float64],
         index: NDArray[np.float64],
-        requests: list[Request],
-        ev: Evaluated | None,
         batch: BatchPrediction | None,
-        errors: list[str],
+        batch_index: NDArray[np.intp],
     ) -> None:
         # what the node publishes for each speed message, in its order
         grows = status == CODE["ok"]
@@ -391,55 +326,42 @@ class Replay:
         ids[last] = self.ids[GROWTH_INDEX_TOPIC]
         stamps[last] = t[p]
         values[last] = index[p]
-        # the batch's outputs in one block, then the diagnostics due in it (readers order
+        # the chunk's outputs in one block, then the diagnostics due in it (readers order
         # messages by time; rosbags and the mcap reader both do)
         self.bag.write_float64(ids, stamps, values)
-        row_of_request = np.flatnonzero(status < CODE["rejected_nan"])  # rows with a Request
-        # predictions (what the node's tracker counts) up to and including each request
-        live = ev.index >= 0 if ev is not None else np.zeros(len(requests), dtype=bool)
-        if errors:
-            live &= np.array([not e for e in errors], dtype=bool)
-        predicted_until = np.cumsum(live)
-        for tick in self._ticks:
-            self._report(tick, requests, ev, batch, errors, row_of_request, predicted_until)
-        self._ticks = []
-        # carry the last outcome for ticks after this batch
-        if requests:
-            self._last = self._outcome(len(requests) - 1, requests, ev, batch, errors)
+        request_rows = np.flatnonzero(status < CODE["rejected_nan"])  # rows with a Request
+        # predictions (what the node's tracker counts) up to and including each row
+        predicted_until = np.cumsum(batch_index >= 0)
+        for tick in chunk.ticks:
+            local = tick.rows_before - chunk.first_row
+            k = int(np.searchsorted(request_rows, local, side="left")) - 1
+            if k >= 0:
+                row = int(request_rows[k])
+                self._last = self._outcome(chunk, row, batch, batch_index)
+                predictions = self._predictions + int(predicted_until[row])
+            else:
+                predictions = self._predictions
+            self._report(tick, predictions)
+        if request_rows.size:
+            self._last = self._outcome(chunk, int(request_rows[-1]), batch, batch_index)
+        if predicted_until.size:
             self._predictions += int(predicted_until[-1])
 
     def _outcome(
         self,
-        k: int,
-        requests: list[Request],
-        ev: Evaluated | None,
+        chunk: InputChunk,
+        row: int,
         batch: BatchPrediction | None,
-        errors: list[str],
+        batch_index: NDArray[np.intp],
     ) -> tuple[Request | None, Prediction | None, str]:
-        req = requests[k]
-        if ev is None or batch is None or ev.index[k] < 0:
-            return req, None, errors[k] if errors else ""
-        return req, batch.row(int(ev.index[k])), ""
+        req = chunk.request(row)
+        bi = int(batch_index[row])
+        if batch is None or bi < 0:
+            return req, None, self._errors.get(row, "")
+        return req, batch.row(bi), ""
 
-    def _report(
-        self,
-        tick: _Tick,
-        requests: list[Request],
-        ev: Evaluated | None,
-        batch: BatchPrediction | None,
-        errors: list[str],
-        row_of_request: NDArray[np.intp],
-        predicted_until: NDArray[np.intp],
-    ) -> None:
-        # the last speed Request before the tick, and how many predictions until then
-        local_rows = tick.rows_before - self._rows_done
-        k = int(np.searchsorted(row_of_request, local_rows, side="left")) - 1
-        if k >= 0:
-            req, pred, error = self._outcome(k, requests, ev, batch, errors)
-            predictions = self._predictions + int(predicted_until[k])
-        else:
-            req, pred, error = self._last
-            predictions = self._predictions
+    def _report(self, tick: Tick, predictions: int) -> None:
+        req, pred, error = self._last
         tracker = self.tracker
         tracker.last_request, tracker.last_prediction, tracker.last_error = req, pred, error
         tracker.predictions = predictions
