@@ -263,13 +263,35 @@ def decoded(
 ) -> Iterator[tuple[Channel, int, float]]:
     """(channel, log time ns, value) of every input message, in time order."""
     le = _LE
-    for channel, stamp, raw in bags.messages(start_ns, stop_ns):
-        if raw[1] == 1 and not raw[0] and len(raw) >= 12:
-            yield channel, stamp, le(raw, 4)[0]
-        elif raw[1] == 0 and not raw[0] and len(raw) >= 12:
-            yield channel, stamp, decode_float64(raw)
-        else:
-            raise _bad_payload(channel, stamp, raw)
+    live = [i for i, (selected, _) in enumerate(bags._selected) if selected]
+    if len(live) != 1:  # several bags: merged by BagSet.messages
+        for channel, stamp, raw in bags.messages(start_ns, stop_ns):
+            if raw[1] == 1 and not raw[0] and len(raw) >= 12:
+                yield channel, stamp, le(raw, 4)[0]
+            elif raw[1] == 0 and not raw[0] and len(raw) >= 12:
+                yield channel, stamp, decode_float64(raw)
+            else:
+                raise _bad_payload(channel, stamp, raw)
+        return
+    # one bag: straight from rosbags, one generator less per message
+    k = live[0]
+    selected, channel_of = bags._selected[k]
+    reader = bags._readers[k]
+    try:
+        for conn, stamp, raw in reader.messages(selected, start=start_ns, stop=stop_ns):
+            channel = channel_of[conn.id]
+            if raw[1] == 1 and not raw[0] and len(raw) >= 12:
+                yield channel, stamp, le(raw, 4)[0]
+            elif raw[1] == 0 and not raw[0] and len(raw) >= 12:
+                yield channel, stamp, decode_float64(raw)
+            else:
+                raise _bad_payload(channel, stamp, raw)
+    except (ReplayError, GeneratorExit):
+        raise
+    except Exception as exc:
+        raise ReplayError(
+            f"{bags.paths[k]}: the bag is corrupt or truncated: {_rosbags_message(exc)}"
+        ) from None
 
 
 def read_ahead_main(argv: Sequence[str] | None = None) -> int:

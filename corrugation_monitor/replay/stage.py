@@ -13,14 +13,15 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..inputs import NS, Channel, Latest, Monitor, Rejection, Request, Withheld
+from ..inputs import NS, Channel, InputState, Latest, Monitor, Rejection, Request, Withheld
 from ..settings import MonitorSettings
 
 #: status column values, in the order of their codes
@@ -134,7 +135,7 @@ def _chunk(first_row: int, c: _Collect, read: int, end: dict[str, Any] | None) -
     def column(name: str, fill: float = nan, dtype: Any = np.float64) -> NDArray[Any]:
         out = np.full(n, fill, dtype=dtype)
         if rows:
-            out[rows] = [getattr(r, name) for r in reqs]
+            out[rows] = np.fromiter(map(attrgetter(name), reqs), dtype, len(reqs))
         return out
 
     return InputChunk(
@@ -155,12 +156,16 @@ def _chunk(first_row: int, c: _Collect, read: int, end: dict[str, Any] | None) -
     )
 
 
+def _read(state: InputState) -> int:
+    """Messages taken by the input state so far (each is accepted or refused)."""
+    return sum(state.accepted.values()) + sum(state.rejected.values())
+
+
 def input_stage(
     values: Iterable[tuple[Channel, int, float]],
     settings: MonitorSettings,
     *,
     chunk_rows: int = 50_000,
-    progress: Callable[[int], None] | None = None,
 ) -> Iterator[InputChunk]:
     """Chunks of speed rows of ``values`` (channel, log time ns, value; in time order)."""
     monitor = Monitor(settings, _NoEvaluator())  # type: ignore[arg-type]
@@ -173,8 +178,7 @@ def input_stage(
     rows_done = 0
     next_tick = -1
     first_ns = last_ns = -1
-    count = 0
-    for count, (channel, stamp, value) in enumerate(values, 1):  # noqa: B007
+    for channel, stamp, value in values:
         if stamp >= next_tick:
             if next_tick < 0:
                 first_ns = next_tick = stamp
@@ -193,15 +197,12 @@ def input_stage(
             outcomes.append(outcome)
             stamps.append(stamp)
             if len(outcomes) >= chunk_rows:
-                yield _chunk(rows_done, c, count, None)
+                yield _chunk(rows_done, c, _read(state), None)
                 rows_done += len(outcomes)
                 c = _Collect()
                 outcomes, stamps = c.outcomes, c.stamps
-        if progress is not None and not count & 8191:
-            progress(count)
         last_ns = stamp
-    if progress is not None:
-        progress(count)
+    count = _read(state)
     end = {
         "accepted": Counter(state.accepted),
         "rejected": Counter(state.rejected),
