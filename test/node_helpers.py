@@ -239,13 +239,17 @@ class MonitorLink:
             what=f"{name} = {shown_value:.6g}",
         )
 
-    def predict(self, speed: float, topics: tuple[str, ...] = OUTPUTS, timeout: float = 10.0):
-        """Publish ``speed`` until every topic in ``topics`` answered; the last answers."""
+    def predict(self, speed: float, topics: tuple[str, ...] = OUTPUTS, timeout: float = 15.0):
+        """Publish ``speed`` until every topic in ``topics`` answered; the last answers.
+
+        The value is sent again only after 3 s without an answer (it was lost): a second
+        answer arriving late would look like a publication of whatever the test does next.
+        """
         self.clear()
         deadline = time.monotonic() + timeout
         while True:
             self.publish(SPEED, speed)
-            done = self.spin_until(lambda: all(self.values(t) for t in topics), min(0.5, timeout))
+            done = self.spin_until(lambda: all(self.values(t) for t in topics), min(3.0, timeout))
             if done:
                 return {t: self.values(t)[-1] for t in topics}
             if time.monotonic() >= deadline:
@@ -257,6 +261,7 @@ class MonitorLink:
     def withheld(self, speed: float, reason: str, si_speed: float | None = None) -> Status:
         """Publish ``speed`` until the diagnostics show it withheld for ``reason``; then
         check that nothing came on the prediction topics."""
+        self.spin_until(lambda: False, 0.05)  # earlier answers still in flight arrive first
         self.clear()
         v = speed if si_speed is None else si_speed
         st = self.feed(
