@@ -1,7 +1,8 @@
 """``replay BAG [BAG ...] --out DIR``: evaluate recorded runs offline exactly as the node does.
 
 Exit status: 0 done; 2 bad input (one line ``replay: error: ...`` on stderr, nothing left in
-DIR); 130 interrupted. See docs/replay.md.
+DIR); 1 a system error while writing (same message form, nothing left); 130 interrupted.
+See docs/replay.md.
 """
 
 from __future__ import annotations
@@ -169,10 +170,16 @@ def parser() -> argparse.ArgumentParser:
         help="the node's ROS parameter file (default: the installed config/monitor.yaml)",
     )
     p.add_argument(
-        "--start", type=float, metavar="T", help="start T s after the first message of the inputs"
+        "--start",
+        type=float,
+        metavar="T",
+        help="start T s after the start of the recording (its earliest message)",
     )
     p.add_argument(
-        "--stop", type=float, metavar="T", help="stop T s after the first message of the inputs"
+        "--stop",
+        type=float,
+        metavar="T",
+        help="stop T s after the start of the recording (its earliest message)",
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing DIR")
     for channel, topic in DEFAULT_TOPICS.items():
@@ -214,6 +221,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("replay: interrupted; nothing written", file=sys.stderr)
         return 130
+    except OSError as exc:  # e.g. the disk filled up while writing: nothing was moved in place
+        print(f"replay: error: {exc}", file=sys.stderr)
+        return 1
     print(
         f"replay: {summary['input_messages']} messages, {summary['predictions']} predictions, "
         f"{summary['distance_m'] / 1000:.2f} km -> {args.out}"
