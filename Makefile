@@ -30,7 +30,7 @@ LIBEXEC := $(PREFIX)/lib/$(PKG)
 
 # ----------------------------------------------------------------------------
 # The demo: one line, change it here.
-DEMO_CMD = $(LIBEXEC)/predict --vehicle case_a --speed 20 --axle-load 100000 --creepage 0.002
+DEMO_CMD = $(LIBEXEC)/replay $(ROOT)/bags/sample_run --out $(ROOT)/demo-out --overwrite
 # ----------------------------------------------------------------------------
 
 PYTEST_ARGS ?=
