@@ -112,7 +112,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Final, Protocol, SupportsFloat, TypeGuard, runtime_checkable
+from typing import ClassVar, Final, Protocol, SupportsFloat, TypeGuard, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -318,17 +318,14 @@ _TIMOSHENKO_FIELDS: Final = (*_EB_FIELDS, "shear_modulus", "rail_area", "shear_c
 
 
 @dataclass(frozen=True)
-class EulerBernoulliTrack:
-    """Infinite Euler-Bernoulli rail on the continuous two-layer support, eqs. (S1), (E1).
-
-    Defaults: UIC60 on a typical ballasted track (Thompson, "Railway Noise and Vibration").
-    Per-sleeper quantities are divided by ``sleeper_spacing`` to get per-length values.
-    """
+class _RailOnTwoLayerSupport:
+    """What both beam models share: the rail's bending, the support (eq. S1), validation and
+    the static stiffness. Subclasses give ``name``, their field list and ``_receptance``."""
 
     youngs_modulus: float = 210.0e9  #: E, Pa
     rail_mass_per_length: float = 60.2  #: m, kg/m
     rail_second_moment: float = 3.04e-5  #: I (vertical bending), m^4
-    rail_loss_factor: float = 0.02  #: eta_r, applied to E
+    rail_loss_factor: float = 0.02  #: eta_r, applied to E (and G for Timoshenko)
     pad_stiffness: float = 300.0e6  #: k_pad per rail seat, N/m
     pad_loss_factor: float = 0.25  #: eta_p
     sleeper_mass: float = 162.0  #: per rail end (half sleeper), kg
@@ -336,16 +333,14 @@ class EulerBernoulliTrack:
     ballast_stiffness: float = 50.0e6  #: per sleeper end, N/m
     ballast_loss_factor: float = 1.0  #: eta_b
 
+    _FIELDS: ClassVar[tuple[str, ...]] = ()
+
     def __post_init__(self) -> None:
         self.validate()
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first field that is not a valid number."""
-        _check_fields(self, _EB_FIELDS)
-
-    @property
-    def name(self) -> str:
-        return "euler_bernoulli"
+        _check_fields(self, self._FIELDS)
 
     @property
     def frequency_range_hz(self) -> tuple[float, float]:
@@ -358,24 +353,54 @@ class EulerBernoulliTrack:
 
     def support_stiffness(self, omega: ArrayLike) -> ComplexArray:
         """``K(omega)`` per unit length, eq. (S1), N/m^2 (``omega`` may be 0)."""
-        return _support_of(self, omega)
+        d = self.sleeper_spacing
+        return two_layer_support_stiffness(
+            omega,
+            self.pad_stiffness / d * (1.0 + 1j * self.pad_loss_factor),
+            self.sleeper_mass / d,
+            self.ballast_stiffness / d * (1.0 + 1j * self.ballast_loss_factor),
+        )
 
     def receptance(self, omega: ArrayLike) -> ComplexArray:
-        """``alpha_R(omega)``, eq. (E1), m/N; ``omega`` in rad/s, finite and > 0."""
+        """``alpha_R(omega)``, m/N; ``omega`` in rad/s, finite and > 0."""
         return self._receptance(_as_omega(omega))
 
     def _receptance(self, w: FloatArray) -> ComplexArray:
+        raise NotImplementedError
+
+    def static_stiffness(self) -> float:
+        """Undamped ``1/alpha(0)``, N/m: ``8 E I beta^3`` (eq. E2) for Euler-Bernoulli, eq. (T5)
+        at ``omega = 0`` for Timoshenko (~ E2 over E3)."""
+        undamped = replace(
+            self, rail_loss_factor=0.0, pad_loss_factor=0.0, ballast_loss_factor=0.0
+        )
+        alpha = undamped._receptance(np.zeros(1))[0]
+        return float(1.0 / alpha.real)
+
+
+@dataclass(frozen=True)
+class EulerBernoulliTrack(_RailOnTwoLayerSupport):
+    """Infinite Euler-Bernoulli rail on the continuous two-layer support, eqs. (S1), (E1).
+
+    Defaults: UIC60 on a typical ballasted track (Thompson, "Railway Noise and Vibration").
+    Per-sleeper quantities are divided by ``sleeper_spacing`` to get per-length values.
+    """
+
+    _FIELDS: ClassVar[tuple[str, ...]] = _EB_FIELDS
+
+    @property
+    def name(self) -> str:
+        return "euler_bernoulli"
+
+    def _receptance(self, w: FloatArray) -> ComplexArray:
+        """Eq. (E1)."""
         return euler_bernoulli_point_receptance(
             w, self.bending_stiffness, self.rail_mass_per_length, self.support_stiffness(w)
         )
 
-    def static_stiffness(self) -> float:
-        """Undamped ``1/alpha(0) = 8 E I beta^3``, eq. (E2), N/m."""
-        return _static_stiffness(self)
-
 
 @dataclass(frozen=True)
-class TimoshenkoTrack:
+class TimoshenkoTrack(_RailOnTwoLayerSupport):
     """Infinite Timoshenko rail on the continuous two-layer support, eqs. (S1), (T1)-(T5).
 
     Defaults: UIC60 on a typical ballasted track (Thompson, "Railway Noise and Vibration").
@@ -384,39 +409,15 @@ class TimoshenkoTrack:
     to both E and G.
     """
 
-    youngs_modulus: float = 210.0e9  #: E, Pa
     shear_modulus: float = 80.77e9  #: G, Pa
-    rail_mass_per_length: float = 60.2  #: m, kg/m
     rail_area: float = 76.70e-4  #: A, m^2
-    rail_second_moment: float = 3.04e-5  #: I (vertical bending), m^4
     shear_coefficient: float = 0.39  #: kappa (vertical)
-    rail_loss_factor: float = 0.02  #: eta_r, applied to E and G
-    pad_stiffness: float = 300.0e6  #: k_pad per rail seat, N/m
-    pad_loss_factor: float = 0.25  #: eta_p
-    sleeper_mass: float = 162.0  #: per rail end (half sleeper), kg
-    sleeper_spacing: float = 0.6  #: d, m
-    ballast_stiffness: float = 50.0e6  #: per sleeper end, N/m
-    ballast_loss_factor: float = 1.0  #: eta_b
 
-    def __post_init__(self) -> None:
-        self.validate()
-
-    def validate(self) -> None:
-        """Raise ``ValueError`` naming the first field that is not a valid number."""
-        _check_fields(self, _TIMOSHENKO_FIELDS)
+    _FIELDS: ClassVar[tuple[str, ...]] = _TIMOSHENKO_FIELDS
 
     @property
     def name(self) -> str:
         return "timoshenko"
-
-    @property
-    def frequency_range_hz(self) -> tuple[float, float]:
-        return _ANALYTIC_RANGE_HZ
-
-    @property
-    def bending_stiffness(self) -> complex:
-        """``EI* = E I (1 + i eta_r)``, N m^2."""
-        return self.youngs_modulus * self.rail_second_moment * (1.0 + 1j * self.rail_loss_factor)
 
     @property
     def shear_stiffness(self) -> complex:
@@ -437,15 +438,8 @@ class TimoshenkoTrack:
         """The same track with the shear and rotary-inertia terms dropped."""
         return EulerBernoulliTrack(**{name: getattr(self, name) for name in _EB_FIELDS})
 
-    def support_stiffness(self, omega: ArrayLike) -> ComplexArray:
-        """``K(omega)`` per unit length, eq. (S1), N/m^2 (``omega`` may be 0)."""
-        return _support_of(self, omega)
-
-    def receptance(self, omega: ArrayLike) -> ComplexArray:
-        """``alpha_R(omega)``, eq. (T5), m/N; ``omega`` in rad/s, finite and > 0."""
-        return self._receptance(_as_omega(omega))
-
     def _receptance(self, w: FloatArray) -> ComplexArray:
+        """Eq. (T5)."""
         return timoshenko_point_receptance(
             w,
             self.bending_stiffness,
@@ -454,26 +448,6 @@ class TimoshenkoTrack:
             self.rotary_inertia_per_length,
             self.support_stiffness(w),
         )
-
-    def static_stiffness(self) -> float:
-        """Undamped ``1/alpha(0)`` from eq. (T5) at ``omega = 0``, N/m (~ E2 over E3)."""
-        return _static_stiffness(self)
-
-
-def _support_of(track: EulerBernoulliTrack | TimoshenkoTrack, omega: ArrayLike) -> ComplexArray:
-    d = track.sleeper_spacing
-    return two_layer_support_stiffness(
-        omega,
-        track.pad_stiffness / d * (1.0 + 1j * track.pad_loss_factor),
-        track.sleeper_mass / d,
-        track.ballast_stiffness / d * (1.0 + 1j * track.ballast_loss_factor),
-    )
-
-
-def _static_stiffness(track: EulerBernoulliTrack | TimoshenkoTrack) -> float:
-    undamped = replace(track, rail_loss_factor=0.0, pad_loss_factor=0.0, ballast_loss_factor=0.0)
-    alpha = undamped._receptance(np.zeros(1))[0]
-    return float(1.0 / alpha.real)
 
 
 # --- rigid and measured tracks -----------------------------------------------------------------
