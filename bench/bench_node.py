@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import shutil
 import signal
@@ -138,6 +139,21 @@ def process(command: list[str], log: Path) -> Iterator[subprocess.Popen[bytes]]:
                 proc.wait()
 
 
+def process_cpu_seconds(pid: int) -> float:
+    """User + system CPU time of ``pid`` and its children (a `ros2 run` wrapper's node), s."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    pids = [pid]
+    with contextlib.suppress(OSError):
+        children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+        pids += [int(c) for c in children]
+    for p in pids:
+        with contextlib.suppress(OSError, IndexError, ValueError):
+            fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick
+    return total
+
+
 @dataclass
 class RateStep:
     target: float
@@ -145,6 +161,7 @@ class RateStep:
     received: int
     achieved: float  #: sent / duration, Hz
     drain_ms: float  #: last answer after the last input, ms
+    cpu_us: float = float("nan")  #: node CPU time (user + system) per message sent, us
 
     @property
     def sustained(self) -> bool:
@@ -161,6 +178,11 @@ class Result:
         data = sorted(self.latencies_ms)
         return data[min(len(data) - 1, round(q / 100 * (len(data) - 1)))]
 
+    def cpu_at(self, rate: float) -> float:
+        """Node CPU per message (us) at the sustained step of ``rate`` (NaN if none)."""
+        ok = [s.cpu_us for s in self.steps if s.target == rate and s.sustained]
+        return ok[-1] if ok else math.nan
+
     @property
     def max_rate(self) -> float:
         """The highest rate sustained, as actually sent."""
@@ -171,10 +193,11 @@ class Result:
 class Target:
     """One node under test, as seen from the client: its topics in its namespace."""
 
-    def __init__(self, client: Client, name: str, namespace: str) -> None:
+    def __init__(self, client: Client, name: str, namespace: str, pid: int = 0) -> None:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         self.name = name
+        self.pid = pid
         node = client.node
         F = client.Float64
         self.speed = node.create_publisher(F, f"{namespace}/speed", 100)
@@ -268,6 +291,7 @@ class Client:
         period = 1.0 / rate
         n = max(1, round(rate * seconds))
         start_count = target.count
+        cpu_start = process_cpu_seconds(target.pid) if target.pid else math.nan
         t_start = time.perf_counter()
         next_send = t_start
         sent = 0
@@ -285,6 +309,7 @@ class Client:
             else:
                 self.executor.spin_once(timeout_sec=max(0.0, next_send - now))
         duration = last_send - t_start
+        cpu = process_cpu_seconds(target.pid) - cpu_start if target.pid else math.nan
         # drain: wait for answers until 0.5 s of silence
         quiet_until = time.perf_counter() + 0.5
         seen = target.count
@@ -295,7 +320,8 @@ class Client:
                 quiet_until = time.perf_counter() + 0.5
         received = target.count - start_count
         drain = max(0.0, target.last_receipt - last_send) * 1e3
-        return RateStep(rate, n, received, n / duration if duration > 0 else rate, drain)
+        achieved = n / duration if duration > 0 else rate
+        return RateStep(rate, n, received, achieved, drain, 1e6 * cpu / n)
 
     def max_rate(self, target: Target, step_seconds: float, max_rate: float) -> list[RateStep]:
         """Step the target rate up until a step is not sustained (each step gets a second
@@ -310,7 +336,8 @@ class Client:
                 print(
                     f"  {target.name:8s} {rate:7.0f} Hz: sent {step.sent} at "
                     f"{step.achieved:7.0f} Hz, answered {step.received} "
-                    f"({100 * step.received / step.sent:5.1f} %), drain {step.drain_ms:6.1f} ms"
+                    f"({100 * step.received / step.sent:5.1f} %), drain {step.drain_ms:6.1f} ms, "
+                    f"CPU {step.cpu_us:4.0f} us/msg"
                     f" -> {'ok' if step.sustained else 'backlog/drops'}"
                     f"{' (second try)' if attempt == 2 else ''}",
                     flush=True,
@@ -341,7 +368,9 @@ def measure(
             procs[name] = (stack.enter_context(process(command, log)), log)
         client = Client()
         stack.callback(client.close)
-        targets = [Target(client, name, ns) for name, (ns, _) in commands.items()]
+        targets = [
+            Target(client, name, ns, procs[name][0].pid) for name, (ns, _) in commands.items()
+        ]
         for target in targets:
             client.prime(target, *procs[target.name])
         print(f"latency: {samples} interleaved round trips per node ...", flush=True)
@@ -408,11 +437,15 @@ def main(argv: list[str] | None = None) -> int:
 
     bare_r, mon_r = results
     print()
-    print(f"{'node':10s} {'p50 ms':>8s} {'p99 ms':>8s} {'samples':>8s} {'max rate Hz':>12s}")
+    print(
+        f"{'node':10s} {'p50 ms':>8s} {'p99 ms':>8s} {'mean ms':>8s} {'samples':>8s} "
+        f"{'max rate Hz':>12s} {'CPU us/msg @1kHz':>17s}"
+    )
     for r in results:
         print(
             f"{r.name:10s} {r.percentile(50):8.3f} {r.percentile(99):8.3f} "
-            f"{len(r.latencies_ms):8d} {r.max_rate:12.0f}"
+            f"{statistics.fmean(r.latencies_ms):8.3f} {len(r.latencies_ms):8d} "
+            f"{r.max_rate:12.0f} {r.cpu_at(1000):17.0f}"
         )
     p99_ratio = mon_r.percentile(99) / bare_r.percentile(99)
     p50_ratio = mon_r.percentile(50) / bare_r.percentile(50)
@@ -425,7 +458,8 @@ def main(argv: list[str] | None = None) -> int:
         f"goal p99 <= 1.5x bare: {'met' if p99_ratio <= 1.5 else 'NOT met'}; "
         f"goal >= 1000 Hz sustained: {'met' if mon_r.max_rate >= 1000 else 'NOT met'}"
     )
-    print(f"monitor mean latency {statistics.fmean(mon_r.latencies_ms):.3f} ms")
+    if os.cpu_count() and os.getloadavg()[0] > 0.5 * os.cpu_count():
+        print(f"note: load average {os.getloadavg()[0]:.2f} during the run: the machine is busy")
     return 0
 
 

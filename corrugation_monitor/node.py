@@ -53,6 +53,10 @@ from rcl_interfaces.msg import (  # noqa: E402
 )
 from rclpy.clock import JumpThreshold, TimeJump  # noqa: E402
 from rclpy.duration import Duration  # noqa: E402
+from rclpy.event_handler import (  # noqa: E402
+    PublisherEventCallbacks,
+    SubscriptionEventCallbacks,
+)
 from rclpy.executors import ExternalShutdownException  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -185,12 +189,21 @@ class MonitorNode(Node):
         self._ros_clock = self.get_clock()
 
         self._out = Float64()
-        self._pub_wavelength = self.create_publisher(Float64, WAVELENGTH_TOPIC, OUTPUT_QOS)
-        self._pub_frequency = self.create_publisher(Float64, FREQUENCY_TOPIC, OUTPUT_QOS)
-        self._pub_index = self.create_publisher(Float64, GROWTH_INDEX_TOPIC, OUTPUT_QOS)
-        self._pub_diagnostics = self.create_publisher(
-            DiagnosticArray, DIAGNOSTICS_TOPIC, OUTPUT_QOS
-        )
+        # No QoS event handlers: each default one (incompatible QoS, incompatible type) is a
+        # waitable that the executor polls on every message, and neither can tell anything
+        # here: best-effort volatile inputs match any publisher's QoS, a publisher of another
+        # type is reported by the diagnostics (wrong_type_publishers), and a subscriber that
+        # cannot match the outputs is warned on its own side.
+        pub_events = PublisherEventCallbacks(use_default_callbacks=False)
+        sub_events = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+        def publisher(msg_type: Any, topic: str) -> Any:
+            return self.create_publisher(msg_type, topic, OUTPUT_QOS, event_callbacks=pub_events)
+
+        self._pub_wavelength = publisher(Float64, WAVELENGTH_TOPIC)
+        self._pub_frequency = publisher(Float64, FREQUENCY_TOPIC)
+        self._pub_index = publisher(Float64, GROWTH_INDEX_TOPIC)
+        self._pub_diagnostics = publisher(DiagnosticArray, DIAGNOSTICS_TOPIC)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
         # A clock that jumps back (a bag played again, a simulator reset) would make every
@@ -199,16 +212,16 @@ class MonitorNode(Node):
             JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1)),
             post_callback=self._on_time_jump,
         )
+        callbacks = {
+            Channel.SPEED: self._on_speed,
+            Channel.BRAKING: self._on_braking,
+            Channel.AXLE_LOAD: self._on_axle_load,
+        }
         self._subscriptions_by_channel = {
-            Channel.SPEED: self.create_subscription(
-                Float64, INPUT_TOPICS[Channel.SPEED], self._on_speed, INPUT_QOS
-            ),
-            Channel.BRAKING: self.create_subscription(
-                Float64, INPUT_TOPICS[Channel.BRAKING], self._on_braking, INPUT_QOS
-            ),
-            Channel.AXLE_LOAD: self.create_subscription(
-                Float64, INPUT_TOPICS[Channel.AXLE_LOAD], self._on_axle_load, INPUT_QOS
-            ),
+            channel: self.create_subscription(
+                Float64, INPUT_TOPICS[channel], callback, INPUT_QOS, event_callbacks=sub_events
+            )
+            for channel, callback in callbacks.items()
         }
         self._diagnostics_timer = self.create_timer(
             1.0 / self._settings.diagnostics_rate, self._on_diagnostics_timer

@@ -241,7 +241,7 @@ def test_sim_time_drives_ages_and_staleness(start_node, tmp_path):
         assert st.level == STALE, st
         age = float(st.values["axle_load_age"])
         assert age == pytest.approx(st.stamp_ns / 1e9 - load_at, abs=1e-4), st
-        assert 2.5 < age < 4.0, st
+        assert age > 2.5, st  # (sim time also moves 10 ms per poll while waiting)
         # the clock goes back (a bag played again): values from its future are not kept
         clock["t"] = 50.0
         st = link.withheld(20.0, "no_axle_load")
