@@ -212,10 +212,13 @@ class MonitorNode(Node):
             JumpThreshold(min_forward=None, min_backward=Duration(nanoseconds=-1)),
             post_callback=self._on_time_jump,
         )
+        # rclpy's executor takes the ready subscriptions of a node in the order they were
+        # created: speed comes last, so a braking or axle-load value that arrives together
+        # with a speed value is applied before the prediction that speed value triggers.
         callbacks = {
-            Channel.SPEED: self._on_speed,
             Channel.BRAKING: self._on_braking,
             Channel.AXLE_LOAD: self._on_axle_load,
+            Channel.SPEED: self._on_speed,
         }
         self._subscriptions_by_channel = {
             channel: self.create_subscription(

@@ -118,8 +118,8 @@ def test_node_and_replay_give_the_same_predictions(start_node, tmp_path):
                 round_trip = max(time.monotonic() - sent_at, 0.9 * round_trip)
             elif i + 1 < len(messages) and messages[i + 1][0] == "/speed":
                 # The node takes ready messages in the order of its subscriptions (speed
-                # first): give this one time to be taken before the speed value that the
-                # bag has after it.
+                # last), one per subscription per wait: give this one time to be taken
+                # before the speed value that the bag has after it.
                 client.spin_for(min(0.05, max(PAUSE, 3.0 * round_trip)))
             else:
                 client.spin_once(0.0005)
