@@ -24,7 +24,7 @@ from rosbags.typesys import Stores, get_typestore
 from corrugation_monitor.inputs import build_evaluator
 from corrugation_monitor.replay import cli
 from corrugation_monitor.replay.outputs import CSV_COLUMNS
-from corrugation_monitor.replay.reader import DEFAULT_TOPICS, BagSet, ReplayError, decoded
+from corrugation_monitor.replay.reader import DEFAULT_TOPICS, BagSet, ReplayError
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "bags" / "sample_run"
@@ -213,15 +213,6 @@ def test_same_inputs_give_identical_outputs(sample_out: Path, tmp_path: Path) ->
         assert (again / png).stat().st_size == (sample_out / png).stat().st_size
 
 
-def test_reading_ahead_in_a_second_process_changes_nothing(
-    sample_out: Path, tmp_path: Path
-) -> None:
-    out = tmp_path / "ahead"
-    replay([SAMPLE], out, read_ahead=True)
-    for name in FILES:
-        assert (out / name).read_bytes() == (sample_out / name).read_bytes(), name
-
-
 def test_small_batches_give_the_same_outputs(sample_out: Path, tmp_path: Path) -> None:
     """Batch boundaries (and diagnostics falling around them) do not show in the outputs."""
     out = tmp_path / "small"
@@ -248,7 +239,11 @@ def test_start_and_stop_select_a_window(tmp_path: Path) -> None:
 def test_values_match_the_bag(sample_out: Path) -> None:
     """Every speed row's time and speed are the bag's (decoded as deserialize_cdr does)."""
     with BagSet([SAMPLE], dict(DEFAULT_TOPICS)) as bags:
-        speeds = [(s, v) for ch, s, v in decoded(bags, None, None) if ch.value == "speed"]
+        columns = bags.read()
+    on_speed = columns.channel == 0
+    speeds = list(
+        zip(columns.stamp_ns[on_speed].tolist(), columns.value[on_speed].tolist(), strict=True)
+    )
     rows = read_csv(sample_out / "predictions.csv")
     assert [int(r["time_ns"]) for r in rows] == [s for s, _ in speeds]
     good = [(r, v) for r, (_, v) in zip(rows, speeds, strict=True) if r["speed_mps"]]

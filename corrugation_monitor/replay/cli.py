@@ -28,8 +28,8 @@ from .outputs import (
     write_json,
 )
 from .progress import Progress
-from .reader import DEFAULT_TOPICS, BagSet, ReplayError, decoded, read_ahead
-from .stage import input_stage
+from .reader import DEFAULT_TOPICS, BagSet, ReplayError
+from .stage import input_chunks
 
 
 def default_params_file() -> Path:
@@ -53,12 +53,6 @@ class Options:
     plots: bool = True
     batch_size: int = 50_000
     progress: bool = True
-    #: read in a helper process (None: when the inputs hold more than READ_AHEAD_FROM)
-    read_ahead: bool | None = None
-
-
-#: input messages from which a second process reads the bags (its start-up costs ~0.5 s)
-READ_AHEAD_FROM = 200_000
 
 
 def load_settings(path: Path) -> MonitorSettings:
@@ -88,13 +82,7 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                 stop = base + round(options.stop_s * NS)
             if start is not None and stop is not None and stop <= start:
                 raise ReplayError("--stop must be after --start")
-        ahead = options.read_ahead
-        if ahead is None:
-            ahead = bags.message_count >= READ_AHEAD_FROM
-        # the reading process starts now, and reads while the evaluator is built here
-        reading = read_ahead(bags, params_file, start, stop, options.batch_size) if ahead else None
-        if reading is not None:
-            bags.on_close(reading.close)  # however this ends
+        columns = bags.read(start, stop)
         try:
             evaluator = build_evaluator(settings)
         except (ConfigError, ValueError, OSError) as exc:
@@ -113,12 +101,7 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                     evaluator,
                     progress=progress.update if progress else None,
                 )
-                if reading is not None:
-                    chunks: Any = reading
-                else:
-                    chunks = input_stage(
-                        decoded(bags, start, stop), settings, chunk_rows=options.batch_size
-                    )
+                chunks = input_chunks(columns, settings, chunk_rows=options.batch_size)
                 try:
                     result = replay.run(chunks)
                 finally:

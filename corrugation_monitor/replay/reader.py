@@ -11,18 +11,20 @@ what and where (and, for a missing topic or a wrong type, which topics the bag h
 
 from __future__ import annotations
 
+import functools
 import heapq
-import struct
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import Connection
 from rosbags.typesys import Stores, get_typestore
 
-from ..inputs import Channel
+from ..inputs import CHANNELS, Channel
 
 INPUT_TYPE = "std_msgs/msg/Float64"
 
@@ -71,25 +73,6 @@ def _rosbags_message(exc: BaseException) -> str:
     return " ".join((text or type(exc).__name__).split())
 
 
-# Float64 in CDR: 4-byte encapsulation header (0x00 0x01 little endian, 0x00 0x00 big
-# endian), then the 8-byte double (aligned at 0 of the payload).
-_LE = struct.Struct("<d").unpack_from
-_BE = struct.Struct(">d").unpack_from
-
-
-def decode_float64(raw: bytes | memoryview) -> float:
-    """``std_msgs/msg/Float64.data`` from its CDR bytes (what rosbags' deserialize_cdr gives,
-    without building a message object); ValueError if the bytes are not such a message."""
-    if len(raw) < 12 or raw[0] != 0:
-        raise ValueError(f"not a CDR std_msgs/msg/Float64 ({len(raw)} bytes)")
-    kind = raw[1]
-    if kind == 1:
-        return float(_LE(raw, 4)[0])
-    if kind == 0:
-        return float(_BE(raw, 4)[0])
-    raise ValueError(f"unsupported CDR encapsulation {bytes(raw[:2]).hex()}")
-
-
 class BagSet:
     """The input bags, opened; use as a context manager.
 
@@ -102,7 +85,6 @@ class BagSet:
         self.paths = [Path(p) for p in paths]
         self.topics = {ch: _normalise(t) for ch, t in topics.items()}
         self._readers: list[AnyReader] = []
-        self._on_close: list[Any] = []
         self.bags: list[InputBag] = []
         #: per reader: the connections to read and the channel of each connection id
         self._selected: list[tuple[list[Connection], dict[int, Channel]]] = []
@@ -118,14 +100,7 @@ class BagSet:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def on_close(self, callback: Any) -> None:
-        """Call ``callback()`` when the bags are closed (helpers that read them)."""
-        self._on_close.append(callback)
-
     def close(self) -> None:
-        callbacks, self._on_close = self._on_close, []
-        for callback in callbacks:
-            callback()
         readers, self._readers = self._readers, []
         for reader in readers:
             try:
@@ -205,37 +180,53 @@ class BagSet:
         starts = [b.start_ns for b in self.bags if b.end_ns > 0]
         return min(starts) if starts else 0
 
-    def messages(
-        self, start_ns: int | None = None, stop_ns: int | None = None
-    ) -> Iterator[tuple[Channel, int, bytes]]:
-        """(channel, log time ns, CDR bytes) of every input message, in time order.
-
-        A bag that turns out to be corrupt while reading raises ReplayError.
-        """
-        streams = [
-            self._stream(reader, selected, channel_of, path, start_ns, stop_ns)
+    def read(self, start_ns: int | None = None, stop_ns: int | None = None) -> InputColumns:
+        """Every input message from ``start_ns`` (inclusive) to ``stop_ns`` (exclusive), in
+        time order, as columns: the messages rosbags' ``AnyReader.messages`` gives for the
+        selected connections, in its order, bag by bag, merged in time (equal stamps keep
+        the command line's order of the bags). A bag that turns out to be corrupt while
+        reading, or a message that is not a CDR Float64, raises ReplayError."""
+        parts = [
+            self._read_bag(reader, selected, channel_of, path, start_ns, stop_ns)
             for reader, (selected, channel_of), path in zip(
                 self._readers, self._selected, self.paths, strict=True
             )
             if selected
         ]
-        if len(streams) == 1:
-            return streams[0]
-        # heapq.merge is stable: equal stamps keep the command line's order of the bags
-        return heapq.merge(*streams, key=lambda m: m[1])
+        if not parts:
+            return InputColumns(np.zeros(0, np.int8), np.zeros(0, np.int64), np.zeros(0))
+        return parts[0] if len(parts) == 1 else _merge(parts)
 
     @staticmethod
-    def _stream(
+    def _read_bag(
         reader: AnyReader,
         selected: list[Connection],
         channel_of: dict[int, Channel],
         path: Path,
         start_ns: int | None,
         stop_ns: int | None,
-    ) -> Iterator[tuple[Channel, int, bytes]]:
+    ) -> InputColumns:
+        codes = [_CODE[channel_of[c.id]] for c in selected]
         try:
+            try:  # an indexed MCAP bag: chunk by chunk
+                return _concat(
+                    [
+                        _mcap_columns(storage, ids, codes, start_ns, stop_ns)
+                        for storage, ids in _mcap_storages(reader, selected)
+                    ]
+                )
+            except _NotFast:
+                pass
+            # anything else: message by message from rosbags, decoded at once
+            code_of = {c.id: _CODE[channel_of[c.id]] for c in selected}
+            channels: list[int] = []
+            stamps: list[int] = []
+            raws: list[bytes] = []
             for conn, stamp, raw in reader.messages(selected, start=start_ns, stop=stop_ns):
-                yield channel_of[conn.id], stamp, raw
+                channels.append(code_of[conn.id])
+                stamps.append(stamp)
+                raws.append(raw)
+            return _decode_raw(channels, stamps, raws)
         except ReplayError:
             raise
         except Exception as exc:
@@ -244,155 +235,283 @@ class BagSet:
             ) from None
 
 
-# -- decoded values, in this process or read ahead by a helper process -------------------------
+# -- reading the inputs as columns ------------------------------------------------------------
 
 
-def _bad_payload(channel: Channel, stamp: int, raw: bytes) -> ReplayError:
-    try:
-        decode_float64(raw)
-        detail = "unreadable payload"
-    except ValueError as exc:
-        detail = str(exc)
-    return ReplayError(
-        f"message on the {channel.value} topic at {stamp} ns: {detail} (corrupt bag?)"
+@dataclass(frozen=True)
+class InputColumns:
+    """Every input message, in the order of :meth:`BagSet.messages`: its channel (code: an
+    index into :data:`corrugation_monitor.inputs.CHANNELS`), log time (ns) and value
+    (``std_msgs/msg/Float64.data``)."""
+
+    channel: NDArray[np.int8]
+    stamp_ns: NDArray[np.int64]
+    value: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return int(self.stamp_ns.size)
+
+
+_CODE = {ch: k for k, ch in enumerate(CHANNELS)}
+
+
+def _columns(
+    channel: NDArray[np.int8],
+    stamp: NDArray[np.int64],
+    length: NDArray[np.intp],
+    head0: NDArray[np.uint8],
+    kind: NDArray[np.uint8],
+    little: NDArray[np.float64],
+    big: NDArray[np.float64],
+) -> InputColumns:
+    """Decode Float64 messages given their CDR length, first two bytes (0x00, then 0x01
+    little or 0x00 big endian) and their double read both ways: what deserialize_cdr
+    accepts (12 bytes, up to 3 of them padding) or a ReplayError naming the first message
+    that is not such a message."""
+    bad = (length < 12) | (length > 15) | (head0 != 0) | (kind > 1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        if length[i] < 12 or length[i] > 15 or head0[i] != 0:
+            detail = f"not a CDR std_msgs/msg/Float64 ({int(length[i])} bytes)"
+        else:
+            detail = f"unsupported CDR encapsulation {bytes((int(head0[i]), int(kind[i]))).hex()}"
+        raise ReplayError(
+            f"message on the {CHANNELS[int(channel[i])].value} topic at {int(stamp[i])} ns: "
+            f"{detail} (corrupt bag?)"
+        )
+    return InputColumns(channel, stamp, np.where(kind == 1, little, big).astype(np.float64))
+
+
+def _decode_raw(
+    channel: list[int], stamp: list[int], raw: Sequence[bytes | memoryview]
+) -> InputColumns:
+    """Columns from (channel code, stamp, CDR bytes) lists: one join, one numpy view."""
+    n = len(raw)
+    length = np.fromiter(map(len, raw), np.intp, n)
+    if n and not (length == 12).all():
+        raw = [bytes(r[:12]).ljust(12, b"\xff") for r in raw]  # the length is checked below
+    cells = np.frombuffer(b"".join(raw), np.uint8).reshape(n, 12)
+    payload = np.ascontiguousarray(cells[:, 4:12])
+    return _columns(
+        np.array(channel, np.int8),
+        np.array(stamp, np.int64),
+        length,
+        cells[:, 0],
+        cells[:, 1],
+        payload.view("<f8").ravel(),
+        payload.view(">f8").ravel().astype(np.float64),
     )
 
 
-def decoded(
-    bags: BagSet, start_ns: int | None, stop_ns: int | None
-) -> Iterator[tuple[Channel, int, float]]:
-    """(channel, log time ns, value) of every input message, in time order."""
-    le = _LE
-    live = [i for i, (selected, _) in enumerate(bags._selected) if selected]
-    if len(live) != 1:  # several bags: merged by BagSet.messages
-        for channel, stamp, raw in bags.messages(start_ns, stop_ns):
-            if raw[1] == 1 and not raw[0] and len(raw) >= 12:
-                yield channel, stamp, le(raw, 4)[0]
-            elif raw[1] == 0 and not raw[0] and len(raw) >= 12:
-                yield channel, stamp, decode_float64(raw)
+def _concat(parts: Sequence[InputColumns]) -> InputColumns:
+    if len(parts) == 1:
+        return parts[0]
+    return InputColumns(
+        np.concatenate([p.channel for p in parts]).astype(np.int8),
+        np.concatenate([p.stamp_ns for p in parts]).astype(np.int64),
+        np.concatenate([p.value for p in parts]).astype(np.float64),
+    )
+
+
+def _take(columns: InputColumns, order: NDArray[np.intp]) -> InputColumns:
+    return InputColumns(columns.channel[order], columns.stamp_ns[order], columns.value[order])
+
+
+def _merge(parts: Sequence[InputColumns]) -> InputColumns:
+    """The streams of several bags merged as heapq.merge(key=stamp) merges them (stable:
+    equal stamps keep the order of the bags, then their order in the bag)."""
+    both = _concat(parts)
+    if all(bool((np.diff(p.stamp_ns) >= 0).all()) for p in parts):
+        return _take(both, np.argsort(both.stamp_ns, kind="stable"))
+    # a bag whose own stream goes back in time (split files that overlap): merge as
+    # heapq.merge does, message by message
+    offsets = np.cumsum([0] + [len(p) for p in parts])
+    streams = [
+        zip(p.stamp_ns.tolist(), range(int(o), int(o) + len(p)), strict=True)
+        for p, o in zip(parts, offsets.tolist(), strict=False)
+    ]
+    order = [i for _, i in heapq.merge(*streams, key=lambda m: m[0])]
+    return _take(both, np.array(order, dtype=np.intp))
+
+
+class _NotFast(Exception):
+    """The bag is not one the direct MCAP path reads exactly as rosbags does."""
+
+
+#: rosbags' MCAP internals the direct path uses (see _mcap_columns)
+try:
+    from rosbags.rosbag2 import storage_mcap as _mcap
+    from rosbags.rosbag2.reader import DirectoryReader as _DirectoryReader
+    from rosbags.rosbag2.reader import Reader as _Reader2
+
+    MCAP_FAST = all(
+        hasattr(_mcap, name)
+        for name in ("McapReader", "read_exact", "decompress", "deserialize_uint32")
+    )
+except ImportError:  # pragma: no cover - a rosbags without these modules
+    MCAP_FAST = False
+
+
+@functools.cache
+def _message_records(length: int) -> np.dtype[Any]:
+    """An MCAP message record (opcode 0x05) of ``length`` bytes after the opcode and length
+    fields, with the CDR header and the double of a Float64 payload (read both ways) where
+    the payload has the room."""
+    names = ["op", "length", "channel", "log_time"]
+    formats: list[Any] = ["u1", "<u8", "<u2", "<u8"]
+    offsets = [0, 1, 9, 15]
+    if length >= 22 + 12:  # the payload starts at 31
+        names += ["head0", "kind", "little", "big"]
+        formats += ["u1", "u1", "<f8", ">f8"]
+        offsets += [31, 32, 35, 35]
+    return np.dtype(
+        {"names": names, "formats": formats, "offsets": offsets, "itemsize": 9 + length}
+    )
+
+
+def _chunk_messages(data: bytes) -> list[NDArray[Any]]:
+    """The message records of an uncompressed MCAP chunk, in order, as runs of records of
+    one length (other records skipped), each an array of :func:`_message_records`.
+
+    Parses record by record as rosbags does, but a run of message records of the length of
+    the one before is recognised with numpy: record k+1 of a run starts where record k ends,
+    so checking the opcode and length at each stride parses it."""
+    size = len(data)
+    pos = 0
+    runs: list[NDArray[Any]] = []
+    while pos < size:
+        if pos + 9 > size:
+            raise ValueError(f"Truncated record at offset {pos} of a chunk")
+        op = data[pos]
+        length = int.from_bytes(data[pos + 1 : pos + 9], "little")
+        if op != 0x05:  # skipped unread, as rosbags skips it
+            pos += 9 + length
+            continue
+        if pos + 9 + length > size:
+            raise ValueError(f"Truncated record at offset {pos} of a chunk")
+        if length < 22:
+            raise ValueError(f"Invalid message record length {length}")
+        records = _message_records(length)
+        stride = records.itemsize
+        most = (size - pos) // stride
+        count, window = 1, 64
+        while count < most:
+            upto = min(most, count + window)
+            nxt = np.frombuffer(data, records, upto - count, pos + count * stride)
+            same = (nxt["op"] == 0x05) & (nxt["length"] == length)
+            if same.all():
+                count, window = upto, window * 2
             else:
-                raise _bad_payload(channel, stamp, raw)
-        return
-    # one bag: straight from rosbags, one generator less per message
-    k = live[0]
-    selected, channel_of = bags._selected[k]
-    reader = bags._readers[k]
-    try:
-        for conn, stamp, raw in reader.messages(selected, start=start_ns, stop=stop_ns):
-            channel = channel_of[conn.id]
-            if raw[1] == 1 and not raw[0] and len(raw) >= 12:
-                yield channel, stamp, le(raw, 4)[0]
-            elif raw[1] == 0 and not raw[0] and len(raw) >= 12:
-                yield channel, stamp, decode_float64(raw)
-            else:
-                raise _bad_payload(channel, stamp, raw)
-    except (ReplayError, GeneratorExit):
-        raise
-    except Exception as exc:
-        raise ReplayError(
-            f"{bags.paths[k]}: the bag is corrupt or truncated: {_rosbags_message(exc)}"
-        ) from None
+                count += int(np.argmin(same))
+                break
+        runs.append(np.frombuffer(data, records, count, pos))
+        pos += count * stride
+    return runs
 
 
-def read_ahead_main(argv: Sequence[str] | None = None) -> int:
-    """The reading process (``python -m corrugation_monitor.replay.readahead JSON``): reads
-    and decodes the bags and runs the input stage, writing its chunks to stdout (pickled),
-    then an end or an error record."""
-    import json
-    import pickle
-    import sys
+def _mcap_storages(
+    reader: AnyReader, selected: list[Connection]
+) -> list[tuple[Any, dict[int, int]]]:
+    """The MCAP storages of an opened reader, each with {storage channel id: index into
+    ``selected``} as rosbags matches them; _NotFast where rosbags does more than read them
+    (per-message compression, other storages)."""
+    if not MCAP_FAST or len(reader.readers) != 1:
+        raise _NotFast
+    outer = reader.readers[0]
+    if not isinstance(outer, _Reader2):
+        raise _NotFast
+    storage = outer.storage
+    if isinstance(storage, _mcap.McapReader):
+        ids = {c.id: k for k, c in enumerate(selected)}
+        return [(storage, ids)]
+    if not isinstance(storage, _DirectoryReader) or storage.metadata.compression_mode == "message":
+        raise _NotFast
+    found = []
+    for inner in storage.storages:
+        if not isinstance(inner, _mcap.McapReader):
+            raise _NotFast
+        ids = {}
+        for x in inner.connections:  # DirectoryReader.messages' matching
+            for k, y in enumerate(selected):
+                if (
+                    y.topic == x.topic
+                    and y.msgtype == x.msgtype
+                    and y.ext == x.ext
+                    and (not x.digest or not y.digest or y.digest == x.digest)
+                ):
+                    ids[x.id] = k
+                    break
+        found.append((inner, ids))
+    return found
 
-    from ..settings import MonitorSettings, load_params_file
-    from .stage import input_stage
 
-    spec = json.loads((argv if argv is not None else sys.argv[1:])[0])
-    paths = [Path(p) for p in spec["paths"]]
-    topics = {Channel(k): v for k, v in spec["topics"].items()}
-    out = sys.stdout.buffer
-    try:
-        try:
-            settings = MonitorSettings.from_parameters(load_params_file(Path(spec["params_file"])))
-            with BagSet(paths, topics) as bags:
-                values = decoded(bags, spec["start"], spec["stop"])
-                for chunk in input_stage(values, settings, chunk_rows=spec["chunk_rows"]):
-                    pickle.dump(("chunk", chunk), out, protocol=5)
-        except ReplayError as exc:
-            pickle.dump(("error", str(exc)), out, protocol=5)
-            return 0
-        except Exception as exc:  # reported to the replaying process
-            pickle.dump(("error", f"reading failed: {type(exc).__name__}: {exc}"), out)
-            return 0
-        pickle.dump(("end", ""), out, protocol=5)
-        out.flush()
-    except (BrokenPipeError, KeyboardInterrupt):
-        pass
-    return 0
-
-
-class read_ahead:  # noqa: N801 - used like the generator function it replaced
-    """The input stage's chunks (stage.input_stage over :func:`decoded`), computed by a
-    helper process (a second interpreter running :func:`read_ahead_main`), so that reading
-    the bag and the per-message input logic (pure Python, rosbags and the node's code) run
-    on one core while the evaluation and the outputs run on another. The same chunks as in
-    this process, in the same order. The process starts at once (it can read while this one
-    builds the evaluator); iterate to get the chunks; ``close()`` ends it."""
-
-    def __init__(
-        self,
-        bags: BagSet,
-        params_file: Path,
-        start_ns: int | None,
-        stop_ns: int | None,
-        chunk_rows: int = 50_000,
-    ) -> None:
-        import json
-        import os
-        import subprocess
-        import sys
-
-        root = str(Path(__file__).resolve().parent.parent.parent)
-        env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
-        spec = json.dumps(
-            {
-                "paths": [str(p) for p in bags.paths],
-                "topics": {ch.value: t for ch, t in bags.topics.items()},
-                "start": start_ns,
-                "stop": stop_ns,
-                "params_file": str(params_file),
-                "chunk_rows": chunk_rows,
-            }
+def _mcap_columns(
+    storage: Any, ids: dict[int, int], codes: list[int], start: int | None, stop: int | None
+) -> InputColumns:
+    """McapReader.messages(connections of ``ids``, start, stop) of an indexed MCAP file, as
+    columns, read chunk by chunk with numpy instead of message by message. The same
+    messages in the same order: rosbags merges its chunks' streams (each sorted by log time,
+    stably) with heapq.merge on (log time, chunk offset), which is a stable sort by log time
+    of the chunks' messages in the order of their offsets; the same checks (chunk size and
+    CRC, record lengths) fail as rosbags' do."""
+    if not ids:  # none of the topics in this file
+        return InputColumns(np.zeros(0, np.int8), np.zeros(0, np.int64), np.zeros(0))
+    if not storage.chunks:
+        raise _NotFast  # unindexed: rosbags scans it
+    chunks = [
+        x
+        for x in storage.chunks
+        if (start is None or start < x.message_end_time + 1)
+        and (stop is None or x.message_start_time < stop)
+        and any(x.channel_count.get(cid, 0) for cid in ids)
+    ]
+    if len({x.chunk_start_offset for x in chunks}) != len(chunks):
+        raise _NotFast
+    channel_code = np.full(2**16, -1, dtype=np.int16)
+    for cid, k in ids.items():
+        channel_code[cid] = codes[k]
+    bio = storage.bio
+    parts: list[list[NDArray[Any]]] = [[] for _ in range(7)]
+    for chunk in sorted(chunks, key=lambda x: x.chunk_start_offset):
+        bio.seek(chunk.chunk_start_offset + 9 + 24)
+        crc = _mcap.deserialize_uint32(_mcap.read_exact(bio, 4))[0]
+        bio.seek(chunk.chunk_start_offset + 9 + 40 + len(chunk.compression))
+        data = _mcap.decompress(
+            _mcap.read_exact(bio, chunk.compressed_size),
+            chunk.compression,
+            chunk.uncompressed_size,
+            crc,
         )
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "corrugation_monitor.replay.readahead", spec],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            env=env,
-        )
-
-    def __iter__(self) -> Iterator[Any]:
-        import pickle
-
-        stream = self.proc.stdout
-        assert stream is not None
-        try:
-            while True:
-                try:
-                    kind, payload = pickle.load(stream)
-                except (EOFError, pickle.UnpicklingError):
-                    raise ReplayError("the reading process ended unexpectedly") from None
-                if kind == "chunk":
-                    yield payload
-                elif kind == "error":
-                    raise ReplayError(payload)
-                else:
-                    return
-        finally:
-            self.close()
-
-    def close(self) -> None:
-        if self.proc.stdout is not None:
-            self.proc.stdout.close()
-        if self.proc.poll() is None:
-            self.proc.terminate()
-        self.proc.wait(10)
+        lo = chunk.message_start_time if start is None else start
+        hi = chunk.message_end_time + 1 if stop is None else stop
+        for run in _chunk_messages(data):
+            code = channel_code[run["channel"]]
+            t = run["log_time"]
+            keep = (code >= 0) & (t >= lo) & (t < hi)
+            if not keep.any():
+                continue
+            run, t = run[keep], t[keep]
+            if int(t.min()) < chunk.message_start_time:
+                raise _NotFast  # rosbags' chunk stream would not be in order
+            length = run.dtype.itemsize - 9 - 22
+            parts[0].append(code[keep].astype(np.int8))
+            parts[1].append(t.astype(np.int64))
+            parts[2].append(np.full(t.size, length, dtype=np.intp))
+            if "kind" in run.dtype.names:
+                parts[3].append(run["head0"])
+                parts[4].append(run["kind"])
+                parts[5].append(run["little"].astype(np.float64))
+                parts[6].append(run["big"].astype(np.float64))
+            else:  # too short for a Float64: refused by _columns
+                parts[3].append(np.zeros(t.size, np.uint8))
+                parts[4].append(np.zeros(t.size, np.uint8))
+                parts[5].append(np.zeros(t.size))
+                parts[6].append(np.zeros(t.size))
+    if not parts[0]:
+        empty = np.zeros(0)
+        return InputColumns(np.zeros(0, np.int8), np.zeros(0, np.int64), empty)
+    channel, stamp, length, head0, kind, little, big = (np.concatenate(p) for p in parts)
+    columns = _columns(channel, stamp, length, head0, kind, little, big)
+    if (np.diff(stamp) >= 0).all():
+        return columns
+    return _take(columns, np.argsort(stamp, kind="stable"))

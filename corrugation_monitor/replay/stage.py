@@ -1,28 +1,42 @@
-"""The input stage of the replay: every message through the node's input logic, in order.
+"""The input stage of the replay: the node's input logic over the whole run, as columns.
 
-Each (channel, log time, value) goes to :meth:`Monitor.on_value` with the log time as its
-stamp, exactly as the node's callbacks do. What comes out of the speed messages (a
-:class:`Request`, or the :class:`Rejection` of the value) is handed on as columns, in
-chunks (:class:`InputChunk`), with the input state at each diagnostics tick. The stage runs
-in the replaying process, or beside it in the reading process (reader.read_ahead), so that
-reading and input logic take one core and evaluation and outputs another; the chunks are
-the same either way.
+The run's messages (channel, log time, value; in time order) go through
+:meth:`InputState.offer_batch`, the column form of what :meth:`Monitor.on_value` does per
+message in the node (the same rules, ``test/test_inputs_vectorised.py``), with the log time
+as the stamp. What comes out of the speed messages (a :class:`Request`, or the
+:class:`Rejection` of the value) is handed on as columns, in chunks (:class:`InputChunk`),
+with the input state at each diagnostics tick.
+
+Diagnostics: the node publishes one every ``1/diagnostics_rate`` s from a timer. Here a
+tick falls every ``1/diagnostics_rate`` s of bag time from the first message on, before the
+first message stamped at or after it, and sees the input state after the messages before
+that one.
 """
 
 from __future__ import annotations
 
-import math
 from collections import Counter
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
-from operator import attrgetter
+from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..inputs import NS, Channel, InputState, Latest, Monitor, Rejection, Request, Withheld
+from ..inputs import (
+    NS,
+    REJECTIONS,
+    WITHHELD_REASONS,
+    Channel,
+    InputState,
+    Latest,
+    OfferedBatch,
+    Rejection,
+    Request,
+    Withheld,
+)
 from ..settings import MonitorSettings
+from .reader import InputColumns
 
 #: status column values, in the order of their codes
 STATUSES = (
@@ -41,7 +55,9 @@ CODE = {name: i for i, name in enumerate(STATUSES)}
 LIVE = -1
 WITHHELD = {w: CODE[w.value] for w in Withheld if w.value in CODE}
 REJECTED = {r: CODE[f"rejected_{r.value}"] for r in Rejection}
-CODE_WITHHELD = {code: w for w, code in WITHHELD.items()}
+#: status code of each reason and refusal code of the column form
+_KIND_OF_WITHHELD = np.array([WITHHELD.get(w, LIVE) for w in WITHHELD_REASONS], dtype=np.int8)
+_KIND_OF_REJECTION = np.array([REJECTED[r] for r in REJECTIONS], dtype=np.int8)
 
 
 @dataclass
@@ -70,8 +86,8 @@ class InputChunk:
     braking_nominal: NDArray[np.bool_]
     axle_load_age: NDArray[np.float64]
     braking_age: NDArray[np.float64]
-    #: row -> detail text of the withheld rows
-    details: dict[int, str]
+    #: the whole run's input logic (for the Request of a row)
+    batch: OfferedBatch
     ticks: list[Tick]
     #: input messages read up to the end of this chunk (for a progress bar)
     messages_read: int = 0
@@ -83,131 +99,73 @@ class InputChunk:
 
     def request(self, row: int) -> Request:
         """The Request of a (non-refused) row, as the input logic made it."""
-        kind = int(self.kind[row])
-        withheld = CODE_WITHHELD.get(kind) if kind != LIVE else None
-        return Request(
-            int(self.time_ns[row]),
-            float(self.speed[row]),
-            float(self.axle_load[row]),
-            float(self.braking[row]),
-            bool(self.axle_load_nominal[row]),
-            bool(self.braking_nominal[row]),
-            float(self.axle_load_age[row]),
-            float(self.braking_age[row]),
-            withheld,
-            self.details.get(row, ""),
+        request = self.batch.request(self.first_row + row)
+        assert request is not None, "a refused value makes no Request"
+        return request
+
+
+def input_chunks(
+    columns: InputColumns, settings: MonitorSettings, *, chunk_rows: int = 50_000
+) -> Iterator[InputChunk]:
+    """Chunks of the speed rows of ``columns`` (the run's messages in time order), each with
+    the diagnostics ticks that fall before its rows' messages; the last chunk (possibly
+    empty) has the input state's counters."""
+    state = InputState(settings)
+    batch = state.offer_batch(columns.channel, columns.value, columns.stamp_ns)
+    n, rows = batch.size, batch.rows
+    kind = np.where(
+        batch.speed_rejection >= 0,
+        _KIND_OF_REJECTION[np.maximum(batch.speed_rejection, 0)],
+        np.where(batch.withheld >= 0, _KIND_OF_WITHHELD[np.maximum(batch.withheld, 0)], LIVE),
+    ).astype(np.int8)
+    ticks = _ticks(batch, max(1, round(NS / settings.diagnostics_rate)))
+    chunk_of_tick = np.array([t.rows_before for t in ticks], dtype=np.intp) // chunk_rows
+    tick_at = np.searchsorted(chunk_of_tick, np.arange(rows // chunk_rows + 2), side="left")
+    stamps = columns.stamp_ns
+    for j in range(rows // chunk_rows + 1):
+        a, b = j * chunk_rows, min((j + 1) * chunk_rows, rows)
+        last = j == rows // chunk_rows
+        yield InputChunk(
+            a,
+            batch.stamp_speed[a:b],
+            kind[a:b],
+            batch.speed[a:b],
+            batch.axle_load[a:b],
+            batch.braking[a:b],
+            batch.axle_load_nominal[a:b],
+            batch.braking_nominal[a:b],
+            batch.axle_load_age[a:b],
+            batch.braking_age[a:b],
+            batch,
+            ticks[int(tick_at[j]) : int(tick_at[j + 1])],
+            n if last else int(batch.position[b - 1]) + 1,
+            {
+                "accepted": Counter(state.accepted),
+                "rejected": Counter(state.rejected),
+                "first_ns": int(stamps[0]) if n else -1,
+                "last_ns": int(stamps[-1]) if n else -1,
+                "count": n,
+            }
+            if last
+            else None,
         )
 
 
-class _NoEvaluator:
-    """The input stage never evaluates (on_value does not use the evaluator)."""
-
-    def __getattr__(self, name: str) -> Any:
-        raise RuntimeError("the input stage does not evaluate")
-
-
-@dataclass
-class _Collect:
-    outcomes: list[Any] = field(default_factory=list)
-    stamps: list[int] = field(default_factory=list)
-    ticks: list[Tick] = field(default_factory=list)
-
-
-def _chunk(first_row: int, c: _Collect, read: int, end: dict[str, Any] | None) -> InputChunk:
-    outcomes = c.outcomes
-    n = len(outcomes)
-    nan = math.nan
-    is_req = [o.__class__ is Request for o in outcomes]
-    rows = [i for i, r in enumerate(is_req) if r]
-    reqs: list[Request] = [outcomes[i] for i in rows]
-    kind = np.full(n, LIVE, dtype=np.int8)
-    if len(rows) < n:
-        for i, r in enumerate(is_req):
-            if not r:
-                kind[i] = REJECTED[outcomes[i]]
-    details: dict[int, str] = {}
-    for i, req in zip(rows, reqs, strict=True):
-        if req.withheld is not None:
-            kind[i] = WITHHELD[req.withheld]
-            if req.detail:
-                details[i] = req.detail
-
-    def column(name: str, fill: float = nan, dtype: Any = np.float64) -> NDArray[Any]:
-        out = np.full(n, fill, dtype=dtype)
-        if rows:
-            out[rows] = np.fromiter(map(attrgetter(name), reqs), dtype, len(reqs))
-        return out
-
-    return InputChunk(
-        first_row,
-        np.array(c.stamps, dtype=np.int64),
-        kind,
-        column("speed"),
-        column("axle_load"),
-        column("braking"),
-        column("axle_load_nominal", False, np.bool_),
-        column("braking_nominal", False, np.bool_),
-        column("axle_load_age"),
-        column("braking_age"),
-        details,
-        c.ticks,
-        read,
-        end,
-    )
-
-
-def _read(state: InputState) -> int:
-    """Messages taken by the input state so far (each is accepted or refused)."""
-    return sum(state.accepted.values()) + sum(state.rejected.values())
-
-
-def input_stage(
-    values: Iterable[tuple[Channel, int, float]],
-    settings: MonitorSettings,
-    *,
-    chunk_rows: int = 50_000,
-) -> Iterator[InputChunk]:
-    """Chunks of speed rows of ``values`` (channel, log time ns, value; in time order)."""
-    monitor = Monitor(settings, _NoEvaluator())  # type: ignore[arg-type]
-    state = monitor.state
-    on_value = monitor.on_value
-    speed = Channel.SPEED
-    period = max(1, round(NS / settings.diagnostics_rate))
-    c = _Collect()
-    outcomes, stamps = c.outcomes, c.stamps
-    rows_done = 0
-    next_tick = -1
-    first_ns = last_ns = -1
-    for channel, stamp, value in values:
-        if stamp >= next_tick:
-            if next_tick < 0:
-                first_ns = next_tick = stamp
-            while next_tick <= stamp:
-                c.ticks.append(
-                    Tick(
-                        next_tick,
-                        dict(state.latest),
-                        Counter(state.rejected),
-                        rows_done + len(outcomes),
-                    )
-                )
-                next_tick += period
-        outcome = on_value(channel, value, stamp)
-        if channel is speed:
-            outcomes.append(outcome)
-            stamps.append(stamp)
-            if len(outcomes) >= chunk_rows:
-                yield _chunk(rows_done, c, _read(state), None)
-                rows_done += len(outcomes)
-                c = _Collect()
-                outcomes, stamps = c.outcomes, c.stamps
-        last_ns = stamp
-    count = _read(state)
-    end = {
-        "accepted": Counter(state.accepted),
-        "rejected": Counter(state.rejected),
-        "first_ns": first_ns,
-        "last_ns": last_ns,
-        "count": count,
-    }
-    yield _chunk(rows_done, c, count, end)
+def _ticks(batch: OfferedBatch, period: int) -> list[Tick]:
+    """The diagnostics ticks of the run: every ``period`` ns from the first message's stamp
+    to the largest, each before the first message stamped at or after it."""
+    if not batch.size:
+        return []
+    stamps = batch.stamp_ns
+    first = int(stamps[0])
+    reach = np.maximum.accumulate(stamps)
+    count = (int(reach[-1]) - first) // period + 1
+    tick_ns = first + period * np.arange(count, dtype=np.int64)
+    before = np.searchsorted(reach, tick_ns, side="left")  # the message each comes before
+    rows_before = np.searchsorted(batch.position, before, side="left")
+    return [
+        Tick(t, state.latest, state.rejected, r)
+        for t, state, r in zip(
+            tick_ns.tolist(), batch.states_before(before), rows_before.tolist(), strict=True
+        )
+    ]
