@@ -213,6 +213,42 @@ def test_same_inputs_give_identical_outputs(sample_out: Path, tmp_path: Path) ->
         assert (again / png).stat().st_size == (sample_out / png).stat().st_size
 
 
+def test_writing_in_a_second_process_changes_nothing(sample_out: Path, tmp_path: Path) -> None:
+    """The CSV and figures of a long run are written by a second process (writer.py): the
+    same files as in this process."""
+    out = tmp_path / "separate"
+    replay([SAMPLE], out, writer_process=True)
+    for name in (*FILES, "run_report.png", "run_growth_map.png"):
+        assert (out / name).read_bytes() == (sample_out / name).read_bytes(), name
+
+
+def test_a_failing_writer_process_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The writing process dies before it is done: one error line, exit 1, no output, no
+    spool left behind."""
+    from corrugation_monitor.replay import writer
+
+    spools: list[Path] = []
+    end = writer.RowWriterProcess.end
+
+    def die_first(self: writer.RowWriterProcess) -> None:
+        spools.append(self.spool)
+        self.proc.kill()
+        self.proc.wait()
+        end(self)
+
+    monkeypatch.setattr(writer.RowWriterProcess, "end", die_first)
+    monkeypatch.setattr(cli, "WRITER_PROCESS_FROM", 0)
+    out = tmp_path / "out"
+    code = cli.main([str(SAMPLE), "--out", str(out), "--params-file", str(PARAMS)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and err[0].startswith("replay: error: "), err
+    assert "writing process" in err[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert spools and not spools[0].exists()
+
+
 def test_small_batches_give_the_same_outputs(sample_out: Path, tmp_path: Path) -> None:
     """Batch boundaries (and diagnostics falling around them) do not show in the outputs."""
     out = tmp_path / "small"

@@ -11,7 +11,13 @@ from rosbags.typesys import Stores, get_typestore
 
 from corrugation_monitor.replay import bagwriter
 from corrugation_monitor.replay.bagwriter import ResultsBag
-from corrugation_monitor.replay.outputs import csv_rows
+from corrugation_monitor.replay.outputs import (
+    csv_rows,
+    csv_text,
+    float_cells,
+    int_cells,
+    name_cells,
+)
 from corrugation_monitor.replay.run import diagnostic_array_cdr
 
 TS = get_typestore(Stores.ROS2_JAZZY)
@@ -32,6 +38,13 @@ def _write(path: Path, fast: bool, n: int) -> None:
             bag.write_float64(ids[lo:hi], stamps[lo:hi], values[lo:hi])
             diag = diagnostic_array_cdr(int(stamps[hi - 1]), 1, "n", "m", "h", [("k", "v")])
             bag.write("/diagnostics", int(stamps[hi - 1]), diag)
+            # and many of them at once, of many sizes, across chunk boundaries
+            last = int(stamps[hi - 1])
+            many = [
+                diagnostic_array_cdr(last + i, i % 4, "n", "m" * (i % 7), "h", [("k", "v" * i)])
+                for i in range(1, 400 if lo else 4000)
+            ]
+            bag.write_many("/diagnostics", [last + i for i in range(1, len(many) + 1)], many)
 
 
 @pytest.mark.skipif(not bagwriter.FAST, reason="rosbags internals changed: bulk path is off")
@@ -85,3 +98,29 @@ def test_csv_rows_blank_nan_and_keep_statuses() -> None:
     )
     assert text == "1,0.1,,rejected_nan\n2,,1e-07,ok\n"
     assert csv_rows(np.zeros(0, dtype=np.int64), [], []) == ""
+
+
+def test_csv_from_cells_equals_csv_rows() -> None:
+    """The writer's column-by-column CSV (cells side by side, padding deleted) is csv_rows'
+    text: every kind of double, NaN, signed zeros, infinities, extremes, many statuses."""
+    rng = np.random.default_rng(11)
+    n = 20_000
+    statuses = ("ok", "no_growth", "rejected_wrong_type", "x")
+    specials = [0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -5e-324, 1.7976931348623157e308]
+    columns = [
+        rng.integers(0, 2**64, n, dtype=np.uint64).view(np.float64),  # any double at all
+        rng.normal(size=n) * 10.0 ** rng.integers(-20, 20, n),
+        np.where(rng.random(n) < 0.3, np.nan, rng.normal(size=n)),
+        rng.choice(np.array(specials), n),
+        np.round(rng.normal(size=n), 3),  # values that repeat
+    ]
+    time_ns = rng.integers(0, 2**63, n, dtype=np.int64)
+    time_ns[:3] = (0, 1, 2**63 - 1)
+    status = rng.integers(0, len(statuses), n)
+    want = csv_rows(time_ns, columns, [statuses[c] for c in status.tolist()])
+    for repeats in (False, True):
+        cells = [int_cells(time_ns)]
+        cells += [float_cells(c, repeats=repeats) for c in columns]
+        cells.append(name_cells(status, statuses))
+        assert csv_text(cells) == want
+    assert csv_text([int_cells(np.zeros(0, np.int64))]) == ""

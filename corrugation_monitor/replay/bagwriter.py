@@ -90,6 +90,27 @@ if FAST:
             if self.chunk.bio.tell() > CHUNK_LIMIT:
                 self.close_chunk()
 
+        def write_records(self, cid: int, stamps: list[int], datas: list[bytes]) -> None:
+            """``write`` of each (stamp, data) on channel ``cid``, in order: the same
+            records and chunks, with the index entries noted once per chunk."""
+            head = b"\x05"
+            channel = cid.to_bytes(2, "little") + b"\x00\x00\x00\x00"
+            limit = CHUNK_LIMIT
+            entries: list[tuple[int, int]] = []
+            for stamp, data in zip(stamps, datas, strict=True):
+                bio = self.chunk.bio
+                entries.append((stamp, bio.tell()))
+                self.chunk.msgs[cid]  # keep rosbags' first-seen channel order
+                time = stamp.to_bytes(8, "little")
+                bio.write(head + (22 + len(data)).to_bytes(8, "little") + channel + time + time)
+                bio.write(data)
+                if bio.tell() > limit:
+                    self._note(cid, np.array(entries, dtype=np.uint64), len(entries))
+                    entries = []
+                    self.close_chunk()
+            if entries:
+                self._note(cid, np.array(entries, dtype=np.uint64), len(entries))
+
         def _note(self, cid: int, entries: NDArray[np.uint64], count: int) -> None:
             first, last = int(entries[:, 0].min()), int(entries[:, 0].max())
             self.message_start_time = min(first, self.message_start_time)
@@ -221,6 +242,20 @@ class ResultsBag:
 
     def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
         self.writer.write(self.connections[topic], stamp_ns, data)
+
+    def write_many(self, topic: str, stamps: list[int], datas: list[bytes]) -> None:
+        """``write`` of each (stamp, data) on ``topic``, in order (the same file)."""
+        if not stamps:
+            return
+        conn = self.connections[topic]
+        if not self.fast:
+            for stamp, data in zip(stamps, datas, strict=True):
+                self.writer.write(conn, stamp, data)
+            return
+        self.writer.storage.write_records(conn.id, stamps, datas)  # type: ignore[union-attr]
+        self.writer.counts[conn.id] += len(stamps)
+        self.writer.min_timestamp = min(self.writer.min_timestamp, min(stamps))
+        self.writer.max_timestamp = max(self.writer.max_timestamp, max(stamps))
 
     def write_float64(
         self, channel_ids: NDArray[Any], stamps: NDArray[Any], values: NDArray[Any]

@@ -18,18 +18,11 @@ from ..inputs import NS, Channel, build_evaluator
 from ..model.params import ConfigError
 from ..settings import MonitorSettings, load_params_file
 from .bagwriter import ResultsBag
-from .outputs import (
-    BAG_NAME,
-    CSV_NAME,
-    GROWTH_MAP_PNG,
-    REPORT_PNG,
-    SUMMARY_NAME,
-    OutputDir,
-    write_json,
-)
+from .outputs import BAG_NAME, SUMMARY_NAME, OutputDir, write_json
 from .progress import Progress
 from .reader import DEFAULT_TOPICS, BagSet, ReplayError
-from .stage import input_chunks
+from .stage import STATUSES, input_chunks, row_inputs
+from .writer import Figures, RowWriter, RowWriterProcess
 
 
 def default_params_file() -> Path:
@@ -53,6 +46,14 @@ class Options:
     plots: bool = True
     batch_size: int = 50_000
     progress: bool = True
+    #: write the CSV and figures in a second process (None: for inputs of at least
+    #: WRITER_PROCESS_FROM messages)
+    writer_process: bool | None = None
+
+
+#: input messages from which a second process writes the CSV and the figures (its start-up
+#: costs about half a second of the other core)
+WRITER_PROCESS_FROM = 200_000
 
 
 def load_settings(path: Path) -> MonitorSettings:
@@ -82,54 +83,64 @@ def run(options: Options, *, _hook: Callable[[str], None] | None = None) -> dict
                 stop = base + round(options.stop_s * NS)
             if start is not None and stop is not None and stop <= start:
                 raise ReplayError("--stop must be after --start")
-        columns = bags.read(start, stop)
-        try:
-            evaluator = build_evaluator(settings)
-        except (ConfigError, ValueError, OSError) as exc:
-            raise ReplayError(f"{params_file}: {exc}") from None
+        title = " + ".join(p.name for p in bags.paths)
         progress = Progress(bags.message_count) if options.progress else None
         with output as tmp:
-            with (
-                (tmp / CSV_NAME).open("w", encoding="utf-8", newline="") as csv,
-                ResultsBag(tmp / BAG_NAME) as bag,
-            ):
-                replay = Replay(
-                    settings,
-                    bags,
-                    csv,
-                    bag,
-                    evaluator,
-                    progress=progress.update if progress else None,
-                )
-                chunks = input_chunks(columns, settings, chunk_rows=options.batch_size)
+            figures = Figures(title, settings.as_parameters()) if options.plots else None
+            separate = options.writer_process
+            if separate is None:
+                separate = bags.message_count >= WRITER_PROCESS_FROM
+            # the writing process starts now, and imports while the bags are read here
+            rows: RowWriter | RowWriterProcess
+            rows = (
+                RowWriterProcess(tmp, STATUSES, figures)
+                if separate
+                else RowWriter(tmp, STATUSES, figures)
+            )
+            try:
+                columns = bags.read(start, stop)
+                chunks = list(input_chunks(columns, settings, chunk_rows=options.batch_size))
+                rows.inputs(row_inputs(chunks))  # formatted while the model works
                 try:
-                    result = replay.run(chunks)
-                finally:
-                    if progress:
-                        progress.close()
-                read = sum(result.messages.values())
-                if start is None and stop is None and read != bags.message_count:
-                    raise ReplayError(
-                        f"{', '.join(str(p) for p in bags.paths)}: read {read} messages on the "
-                        f"input topics where the bag's index lists {bags.message_count}: "
-                        "the bag is corrupt or truncated"
+                    evaluator = build_evaluator(settings)
+                except (ConfigError, ValueError, OSError) as exc:
+                    raise ReplayError(f"{params_file}: {exc}") from None
+                if isinstance(rows, RowWriter):
+                    rows.model = evaluator
+                with ResultsBag(tmp / BAG_NAME) as bag:
+                    replay = Replay(
+                        settings,
+                        bags,
+                        rows,
+                        bag,
+                        evaluator,
+                        progress=progress.update if progress else None,
                     )
+                    try:
+                        result = replay.run(chunks)
+                    finally:
+                        if progress:
+                            progress.close()
+                    read = sum(result.messages.values())
+                    if start is None and stop is None and read != bags.message_count:
+                        raise ReplayError(
+                            f"{', '.join(str(p) for p in bags.paths)}: read {read} messages "
+                            f"on the input topics where the bag's index lists "
+                            f"{bags.message_count}: the bag is corrupt or truncated"
+                        )
                 if _hook:
                     _hook("written")
-            summary = build_summary(
-                result,
-                bags.paths,
-                params_file,
-                bags.topics,
-                (options.start_s, options.stop_s),
-            )
-            write_json(tmp / SUMMARY_NAME, summary)
-            if options.plots:
-                from . import plots
-
-                title = " + ".join(p.name for p in bags.paths)
-                plots.run_report(tmp / REPORT_PNG, result.columns, title)
-                plots.growth_map(tmp / GROWTH_MAP_PNG, result.columns, evaluator, title)
+                summary = build_summary(
+                    result,
+                    bags.paths,
+                    params_file,
+                    bags.topics,
+                    (options.start_s, options.stop_s),
+                )
+                write_json(tmp / SUMMARY_NAME, summary)
+                rows.wait()  # for the CSV and the figures
+            finally:
+                rows.close()
             if _hook:
                 _hook("complete")
     return summary

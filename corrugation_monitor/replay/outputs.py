@@ -123,6 +123,66 @@ def csv_rows(
     return (row * n % flat).replace(",nan", ",")
 
 
+# The same text, assembled column by column: each column formatted on its own into cells of
+# one width (right-aligned by '%19.12g' and '%19d', padded with spaces), the cells of a row
+# put side by side with numpy, the padding deleted. So a column can be formatted before the
+# others are known (the replay formats the input columns while the model is evaluated); the
+# text is csv_rows' (test_replay_outputs.py).
+
+#: width of a float's cell: '%.12g' is at most 19 characters ('-1.23456789012e-308')
+FLOAT_CELL = 19
+_SPACE = ord(" ")
+
+
+def float_cells(values: NDArray[np.float64], *, repeats: bool = False) -> NDArray[np.uint8]:
+    """'%.12g' of each value, as cells of FLOAT_CELL bytes; blank for NaN. ``repeats``:
+    the values repeat a lot (a slow input held over many rows): each distinct one is
+    formatted once."""
+    if repeats and values.size:  # distinct bits: -0.0 is not 0.0
+        bits = np.ascontiguousarray(values, dtype=np.float64).view(np.uint64)
+        distinct, where = np.unique(bits, return_inverse=True)
+        return float_cells(distinct.view(np.float64))[where.reshape(-1)]
+    n = int(values.size)
+    text = ((f"%{FLOAT_CELL}.{CSV_DIGITS}g" * n) % tuple(values.tolist())).encode("ascii")
+    if len(text) != n * FLOAT_CELL:  # no double takes more (see FLOAT_CELL)
+        raise ValueError("a value took more than FLOAT_CELL characters")
+    cells = np.frombuffer(text, np.uint8).reshape(n, FLOAT_CELL).copy()
+    cells[np.isnan(values)] = _SPACE
+    return cells
+
+
+def int_cells(values: NDArray[np.int64]) -> NDArray[np.uint8]:
+    """'%d' of each value, as cells of 20 bytes."""
+    n = int(values.size)
+    text = (("%20d" * n) % tuple(values.tolist())).encode("ascii")
+    return np.frombuffer(text, np.uint8).reshape(n, 20)
+
+
+def name_cells(codes: NDArray[np.integer[Any]], names: Sequence[str]) -> NDArray[np.uint8]:
+    """``names[code]`` of each code, as cells of the longest name's width."""
+    width = max(len(name) for name in names)
+    table = np.array([name.ljust(width).encode("ascii") for name in names], dtype=f"S{width}")
+    return table.view(np.uint8).reshape(len(names), width)[np.asarray(codes, dtype=np.intp)]
+
+
+def csv_text(cells: Sequence[NDArray[np.uint8]]) -> str:
+    """CSV rows from the cells of each column (all of as many rows): the cells joined by
+    commas, a newline after each row, the padding deleted."""
+    n = int(cells[0].shape[0])
+    if not n:
+        return ""
+    width = sum(int(c.shape[1]) + 1 for c in cells)
+    rows = np.empty((n, width), dtype=np.uint8)
+    at = 0
+    for c in cells:
+        rows[:, at : at + c.shape[1]] = c
+        at += int(c.shape[1])
+        rows[:, at] = ord(",")
+        at += 1
+    rows[:, -1] = ord("\n")
+    return rows.tobytes().translate(None, b" ").decode("ascii")
+
+
 def json_clean(value: Any) -> Any:
     """Plain JSON: numpy scalars to Python, NaN/inf to None, tuples to lists."""
     if isinstance(value, dict):

@@ -26,7 +26,7 @@ from collections import Counter
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +38,6 @@ from ..model.system import BatchPrediction, CorrugationModel, Prediction
 from ..model.table import TabulatedModel
 from ..settings import MonitorSettings
 from .bagwriter import ResultsBag
-from .outputs import CSV_COLUMNS, csv_rows
 from .reader import BagSet
 from .stage import CODE, LIVE, STATUSES, InputChunk, Tick
 
@@ -81,6 +80,33 @@ class Columns:
         return out
 
 
+class Rows(Protocol):
+    """Where the speed rows go as they are evaluated (writer.RowWriter: the CSV, the
+    figures)."""
+
+    def rows(self, first_row: int, rows: dict[str, NDArray[Any]]) -> None: ...
+
+    def end(self) -> None: ...
+
+
+#: what a diagnostics report shows of the last speed message: its Request, prediction, error
+Outcome = tuple[Request | None, Prediction | None, str]
+
+
+@dataclass
+class _Evaluated:
+    """A chunk after evaluation: what the results bag gets from it."""
+
+    time_ns: NDArray[np.int64]
+    status: NDArray[np.int8]
+    wavelength: NDArray[np.float64]
+    frequency: NDArray[np.float64]
+    growth_index: NDArray[np.float64]
+    #: the chunk's diagnostics ticks, each with the predictions made and the outcome of the
+    #: last speed message before it
+    ticks: list[tuple[Tick, int, Outcome]]
+
+
 @dataclass
 class RunResult:
     settings: MonitorSettings
@@ -103,7 +129,7 @@ class Replay:
         self,
         settings: MonitorSettings,
         bags: BagSet,
-        csv: TextIO,
+        rows: Rows,
         bag: ResultsBag,
         evaluator: CorrugationModel | TabulatedModel,
         *,
@@ -111,7 +137,7 @@ class Replay:
     ) -> None:
         self.settings = settings
         self.bags = bags
-        self.csv = csv
+        self.rows = rows
         self.bag = bag
         self.monitor = Monitor(settings, evaluator)
         self.tracker = DiagnosticTracker()
@@ -125,24 +151,27 @@ class Replay:
         bag.add_topic(DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray")
         # carried from batch to batch
         self._predictions = 0
-        self._last: tuple[Request | None, Prediction | None, str] = (None, None, "")
-        self._prev_valid: tuple[int, float, float] | None = None  # (t, v, distance)
+        self._last: Outcome = (None, None, "")
         self._errors: dict[int, str] = {}
         self.diagnostics = 0
         self.diagnostic_levels: Counter[int] = Counter()
 
     # -- the loop ------------------------------------------------------------------------
     def run(self, chunks: Iterable[InputChunk]) -> RunResult:
-        """Evaluate and write the speed rows of ``chunks`` (see stage.input_stage, in this
-        process or in the reading one)."""
-        self.csv.write(",".join(CSV_COLUMNS) + "\n")
+        """Evaluate the speed rows of ``chunks`` (stage.input_chunks) and hand them to the
+        rows' writer, chunk by chunk; then write the results bag, chunk by chunk (each
+        chunk's outputs, then the diagnostics due in it), while the writer catches up."""
         end: dict[str, Any] | None = None
+        evaluated = []
         for chunk in chunks:
-            self._flush(chunk)
+            evaluated.append(self._flush(chunk))
             end = chunk.end
             if self.progress is not None:
                 self.progress(chunk.messages_read)
         assert end is not None, "the input stage ended without its last chunk"
+        self.rows.end()  # the CSV and figures are finished (elsewhere) while the bag is written
+        for done in evaluated:
+            self._write_bag(done)
         messages: Counter[Channel] = Counter(end["accepted"])
         for (ch, _), n in end["rejected"].items():
             messages[ch] += n
@@ -195,7 +224,7 @@ class Replay:
         )
         return batch, errors
 
-    def _flush(self, chunk: InputChunk) -> None:
+    def _flush(self, chunk: InputChunk) -> _Evaluated:
         n = len(chunk)
         nan = math.nan
         t = chunk.time_ns
@@ -234,14 +263,16 @@ class Replay:
                 np.where(batch.grows[bi], CODE["ok"], CODE["no_growth"]),
             )
         speed, braking, axle = chunk.speed, chunk.braking, chunk.axle_load
-        valid = status < CODE["rejected_nan"]  # rows with a good speed value
-        distance, dx = self._distance(t, speed, valid)
-        self.csv.write(
-            csv_rows(
-                t,
-                (distance, speed, braking, creep, axle, wavelength, frequency, index),
-                [STATUSES[c] for c in status.tolist()],
-            )
+        distance, dx = chunk.distance, chunk.dx
+        self.rows.rows(
+            chunk.first_row,
+            {
+                "creepage": creep,
+                "wavelength": wavelength,
+                "frequency": frequency,
+                "growth_index": index,
+                "status": status,
+            },
         )
         c = self.columns
         for name, arr in (
@@ -259,51 +290,44 @@ class Replay:
             ("status", status),
         ):
             getattr(c, name).append(arr)
-        self._write_bag(chunk, t, status, wavelength, frequency, index, batch, batch_index)
+        ticks = self._tick_outcomes(chunk, status, batch, batch_index)
         self._errors = {}
+        return _Evaluated(t, status, wavelength, frequency, index, ticks)
 
-    def _distance(
-        self, t: NDArray[np.int64], v: NDArray[np.float64], valid: NDArray[np.bool_]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Distance travelled (trapezoidal integral of the good speed values) at each row,
-        and the increment each good row adds."""
-        n = t.size
-        dx = np.zeros(n)
-        distance = np.zeros(n)
-        carried = self._prev_valid[2] if self._prev_valid is not None else 0.0
-        rows = np.flatnonzero(valid)
-        if rows.size:
-            vt, vv = t[rows], v[rows]
-            pt, pv, pd = (
-                self._prev_valid
-                if self._prev_valid is not None
-                else (int(vt[0]), float(vv[0]), 0.0)
-            )
-            tt = np.concatenate(([pt], vt))
-            vs = np.concatenate(([pv], vv))
-            step = 0.5 * (vs[1:] + vs[:-1]) * (np.diff(tt) / NS)
-            # one running sum over the whole run, whatever the batches
-            cum = np.cumsum(np.concatenate(([pd], step)))[1:]
-            dx[rows] = step
-            distance[rows] = cum
-            self._prev_valid = (int(vt[-1]), float(vv[-1]), float(cum[-1]))
-        if rows.size < n:
-            # rows without a good speed keep the distance reached before them
-            before = np.maximum.accumulate(np.where(valid, np.arange(n), -1))
-            distance = np.where(before >= 0, distance[np.maximum(before, 0)], carried)
-        return distance, dx
-
-    def _write_bag(
+    def _tick_outcomes(
         self,
         chunk: InputChunk,
-        t: NDArray[np.int64],
         status: NDArray[np.int8],
-        wavelength: NDArray[np.float64],
-        frequency: NDArray[np.float64],
-        index: NDArray[np.float64],
         batch: BatchPrediction | None,
         batch_index: NDArray[np.intp],
-    ) -> None:
+    ) -> list[tuple[Tick, int, Outcome]]:
+        """For each diagnostics tick of the chunk: the predictions made before it and the
+        outcome of the last speed message before it (what the node's tracker holds then)."""
+        request_rows = np.flatnonzero(status < CODE["rejected_nan"])  # rows with a Request
+        # predictions (what the node's tracker counts) up to and including each row
+        predicted_until = np.cumsum(batch_index >= 0)
+        local = np.array([tick.rows_before for tick in chunk.ticks], dtype=np.intp)
+        before = np.searchsorted(request_rows, local - chunk.first_row, side="left") - 1
+        out = []
+        last_row = -1
+        for tick, k in zip(chunk.ticks, before.tolist(), strict=True):
+            if k >= 0:
+                row = int(request_rows[k])
+                if row != last_row:
+                    self._last = self._outcome(chunk, row, batch, batch_index)
+                    last_row = row
+                predictions = self._predictions + int(predicted_until[row])
+            else:
+                predictions = self._predictions
+            out.append((tick, predictions, self._last))
+        if request_rows.size:
+            self._last = self._outcome(chunk, int(request_rows[-1]), batch, batch_index)
+        if predicted_until.size:
+            self._predictions += int(predicted_until[-1])
+        return out
+
+    def _write_bag(self, done: _Evaluated) -> None:
+        t, status = done.time_ns, done.status
         # what the node publishes for each speed message, in its order
         grows = status == CODE["ok"]
         publishes = grows | (status == CODE["no_growth"])
@@ -316,7 +340,7 @@ class Replay:
         values = np.empty(total)
         g = np.flatnonzero(grows)
         for k, (topic, src) in enumerate(
-            ((WAVELENGTH_TOPIC, wavelength), (FREQUENCY_TOPIC, frequency))
+            ((WAVELENGTH_TOPIC, done.wavelength), (FREQUENCY_TOPIC, done.frequency))
         ):
             ids[starts[g] + k] = self.ids[topic]
             stamps[starts[g] + k] = t[g]
@@ -325,27 +349,18 @@ class Replay:
         last = ends[p] - 1
         ids[last] = self.ids[GROWTH_INDEX_TOPIC]
         stamps[last] = t[p]
-        values[last] = index[p]
+        values[last] = done.growth_index[p]
         # the chunk's outputs in one block, then the diagnostics due in it (readers order
         # messages by time; rosbags and the mcap reader both do)
         self.bag.write_float64(ids, stamps, values)
-        request_rows = np.flatnonzero(status < CODE["rejected_nan"])  # rows with a Request
-        # predictions (what the node's tracker counts) up to and including each row
-        predicted_until = np.cumsum(batch_index >= 0)
-        for tick in chunk.ticks:
-            local = tick.rows_before - chunk.first_row
-            k = int(np.searchsorted(request_rows, local, side="left")) - 1
-            if k >= 0:
-                row = int(request_rows[k])
-                self._last = self._outcome(chunk, row, batch, batch_index)
-                predictions = self._predictions + int(predicted_until[row])
-            else:
-                predictions = self._predictions
-            self._report(tick, predictions)
-        if request_rows.size:
-            self._last = self._outcome(chunk, int(request_rows[-1]), batch, batch_index)
-        if predicted_until.size:
-            self._predictions += int(predicted_until[-1])
+        self.bag.write_many(
+            DIAGNOSTICS_TOPIC,
+            [tick.stamp_ns for tick, _, _ in done.ticks],
+            [
+                self._report(tick, predictions, outcome)
+                for tick, predictions, outcome in done.ticks
+            ],
+        )
 
     def _outcome(
         self,
@@ -353,15 +368,16 @@ class Replay:
         row: int,
         batch: BatchPrediction | None,
         batch_index: NDArray[np.intp],
-    ) -> tuple[Request | None, Prediction | None, str]:
+    ) -> Outcome:
         req = chunk.request(row)
         bi = int(batch_index[row])
         if batch is None or bi < 0:
             return req, None, self._errors.get(row, "")
         return req, batch.row(bi), ""
 
-    def _report(self, tick: Tick, predictions: int) -> None:
-        req, pred, error = self._last
+    def _report(self, tick: Tick, predictions: int, outcome: Outcome) -> bytes:
+        """The DiagnosticArray (CDR) the node would publish at the tick."""
+        req, pred, error = outcome
         tracker = self.tracker
         tracker.last_request, tracker.last_prediction, tracker.last_error = req, pred, error
         tracker.predictions = predictions
@@ -376,18 +392,11 @@ class Replay:
             ("wrong_type_publishers", "none"),
             ("internal_errors", "0"),
         ]
-        self.bag.write(
-            DIAGNOSTICS_TOPIC,
-            tick.stamp_ns,
-            self._diagnostic_array(tick.stamp_ns, report.level, report.message, report, kv),
-        )
         self.diagnostics += 1
         self.diagnostic_levels[report.level] += 1
-
-    def _diagnostic_array(
-        self, stamp_ns: int, level: int, message: str, report: Any, kv: list[tuple[str, str]]
-    ) -> bytes:
-        return diagnostic_array_cdr(stamp_ns, level, report.name, message, report.hardware_id, kv)
+        return diagnostic_array_cdr(
+            tick.stamp_ns, report.level, report.name, report.message, report.hardware_id, kv
+        )
 
 
 def diagnostic_array_cdr(
@@ -403,13 +412,7 @@ def diagnostic_array_cdr(
     directly because the typestore path costs more than a second of input does to read."""
     sec, nanosec = divmod(stamp_ns, NS)
     u32 = _U32
-    pad = _PAD
-
-    def string(text: str) -> bytes:
-        # strings start 4-aligned here: length (with the NUL), text, NUL, padding
-        data = text.encode("utf-8")
-        n = len(data) + 1
-        return u32(n) + data + pad[n & 3]
+    string = _cdr_string
 
     parts = [
         b"\x00\x01\x00\x00",
@@ -435,6 +438,20 @@ def diagnostic_array_cdr(
 #: NUL and padding after a string of n bytes with its NUL, by n mod 4
 _PAD = (b"\x00", b"\x00\x00\x00\x00", b"\x00\x00\x00", b"\x00\x00")
 _U32 = struct.Struct("<I").pack
+#: the CDR of strings met before (keys, names, the frequent values); bounded
+_STRINGS: dict[str, bytes] = {}
+
+
+def _cdr_string(text: str) -> bytes:
+    """A CDR string starting 4-aligned: length (with the NUL), text, NUL, padding."""
+    cdr = _STRINGS.get(text)
+    if cdr is None:
+        data = text.encode("utf-8")
+        n = len(data) + 1
+        cdr = _U32(n) + data + _PAD[n & 3]
+        if len(_STRINGS) < 10_000:
+            _STRINGS[text] = cdr
+    return cdr
 
 
 def version_info() -> dict[str, str]:

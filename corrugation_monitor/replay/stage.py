@@ -86,6 +86,9 @@ class InputChunk:
     braking_nominal: NDArray[np.bool_]
     axle_load_age: NDArray[np.float64]
     braking_age: NDArray[np.float64]
+    #: distance travelled (m) at each row, and the increment each good speed value adds
+    distance: NDArray[np.float64]
+    dx: NDArray[np.float64]
     #: the whole run's input logic (for the Request of a row)
     batch: OfferedBatch
     ticks: list[Tick]
@@ -122,6 +125,7 @@ def input_chunks(
     chunk_of_tick = np.array([t.rows_before for t in ticks], dtype=np.intp) // chunk_rows
     tick_at = np.searchsorted(chunk_of_tick, np.arange(rows // chunk_rows + 2), side="left")
     stamps = columns.stamp_ns
+    distance = _Distance()
     for j in range(rows // chunk_rows + 1):
         a, b = j * chunk_rows, min((j + 1) * chunk_rows, rows)
         last = j == rows // chunk_rows
@@ -136,6 +140,7 @@ def input_chunks(
             batch.braking_nominal[a:b],
             batch.axle_load_age[a:b],
             batch.braking_age[a:b],
+            *distance(batch.stamp_speed[a:b], batch.speed[a:b], batch.speed_rejection[a:b] < 0),
             batch,
             ticks[int(tick_at[j]) : int(tick_at[j + 1])],
             n if last else int(batch.position[b - 1]) + 1,
@@ -149,6 +154,48 @@ def input_chunks(
             if last
             else None,
         )
+
+
+#: the input columns of the speed rows, as the CSV and the figures take them
+ROW_INPUTS = ("time_ns", "distance", "dx", "speed", "braking", "axle_load")
+
+
+def row_inputs(chunks: list[InputChunk]) -> dict[str, NDArray[Any]]:
+    """The input columns (ROW_INPUTS) of the whole run's speed rows."""
+    return {name: np.concatenate([getattr(c, name) for c in chunks]) for name in ROW_INPUTS}
+
+
+class _Distance:
+    """Distance travelled (trapezoidal integral of the good speed values) at each row, and
+    the increment each good row adds, chunk after chunk: one running sum over the whole
+    run, whatever the chunks."""
+
+    def __init__(self) -> None:
+        self.prev: tuple[int, float, float] | None = None  # (t, v, distance)
+
+    def __call__(
+        self, t: NDArray[np.int64], v: NDArray[np.float64], valid: NDArray[np.bool_]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        n = t.size
+        dx = np.zeros(n)
+        distance = np.zeros(n)
+        carried = self.prev[2] if self.prev is not None else 0.0
+        rows = np.flatnonzero(valid)
+        if rows.size:
+            vt, vv = t[rows], v[rows]
+            pt, pv, pd = self.prev if self.prev is not None else (int(vt[0]), float(vv[0]), 0.0)
+            tt = np.concatenate(([pt], vt))
+            vs = np.concatenate(([pv], vv))
+            step = 0.5 * (vs[1:] + vs[:-1]) * (np.diff(tt) / NS)
+            cum = np.cumsum(np.concatenate(([pd], step)))[1:]
+            dx[rows] = step
+            distance[rows] = cum
+            self.prev = (int(vt[-1]), float(vv[-1]), float(cum[-1]))
+        if rows.size < n:
+            # rows without a good speed keep the distance reached before them
+            before = np.maximum.accumulate(np.where(valid, np.arange(n), -1))
+            distance = np.where(before >= 0, distance[np.maximum(before, 0)], carried)
+        return distance, dx
 
 
 def _ticks(batch: OfferedBatch, period: int) -> list[Tick]:

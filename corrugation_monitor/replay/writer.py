@@ -1,0 +1,288 @@
+"""predictions.csv and the figures, written from the speed rows as the replay evaluates them.
+
+:class:`RowWriter` gets the input columns of the whole run first (``inputs``: time, distance,
+speed, braking, axle load; known before any evaluation) and formats them at once, then each
+chunk's model columns as they are evaluated (``rows``), and writes the chunk's CSV rows
+(the columns' cells side by side, outputs.csv_text); after the last (``end``) it draws the
+figures from all the columns (plots.py). A long run hands this work to a second interpreter
+(:class:`RowWriterProcess`, ``python -m corrugation_monitor.replay.writer``, started with
+the replay so that its imports are done by the time the inputs come): it runs the same
+:class:`RowWriter` on the same columns, formatting the input columns while the table is
+built and the model evaluated, and the rest while the replaying process writes the results
+bag, the diagnostics and the summary; so the replay's work is shared by two cores. The files
+are the same, byte for byte, either way (``test_replay.py``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model.system import CorrugationModel
+from ..model.table import TabulatedModel
+from .outputs import (
+    CSV_COLUMNS,
+    CSV_NAME,
+    GROWTH_MAP_PNG,
+    REPORT_PNG,
+    csv_text,
+    float_cells,
+    int_cells,
+    name_cells,
+)
+
+#: the CSV's columns (outputs.CSV_COLUMNS) by their names in the replay's columns
+CSV_SOURCES = (
+    "time_ns",
+    "distance",
+    "speed",
+    "braking",
+    "creepage",
+    "axle_load",
+    "wavelength",
+    "frequency",
+    "growth_index",
+    "status",
+)
+#: the columns each chunk brings (the others come with the inputs)
+MODEL_COLUMNS = ("creepage", "wavelength", "frequency", "growth_index", "status")
+_FIGURE_COLUMNS = (
+    "time_ns",
+    "distance",
+    "dx",
+    "speed",
+    "creepage",
+    "axle_load",
+    "wavelength",
+    "growth_index",
+    "status",
+)
+_DTYPES = {"time_ns": np.int64, "status": np.int8}
+
+
+@dataclass(frozen=True)
+class Figures:
+    """What the figures need besides the columns (None: no figures)."""
+
+    title: str
+    #: the replay's settings as parameters (for the growth map's model, in another process)
+    parameters: dict[str, Any]
+
+
+class RowWriter:
+    """Writes ``folder``/predictions.csv chunk by chunk; ``end`` (after the last rows)
+    closes it and draws the figures; ``wait`` returns when that is done (here: at once).
+    ``model``: the growth map's (built from the figures' parameters if None)."""
+
+    def __init__(
+        self,
+        folder: Path,
+        statuses: tuple[str, ...],
+        figures: Figures | None,
+        model: CorrugationModel | TabulatedModel | None = None,
+    ) -> None:
+        assert len(CSV_SOURCES) == len(CSV_COLUMNS)
+        self.folder = folder
+        self.statuses = statuses
+        self.figures = figures
+        self.model = model
+        self.csv = (folder / CSV_NAME).open("w", encoding="utf-8", newline="")
+        self.csv.write(",".join(CSV_COLUMNS) + "\n")
+        self.input_columns: dict[str, NDArray[Any]] = {}
+        self.cells: dict[str, NDArray[np.uint8]] = {}
+        self.parts: dict[str, list[NDArray[Any]]] = {name: [] for name in MODEL_COLUMNS}
+
+    def inputs(self, columns: dict[str, NDArray[Any]]) -> None:
+        """The input columns of all the rows (stage.ROW_INPUTS), before any rows."""
+        self.input_columns = columns
+        self.cells = {"time_ns": int_cells(columns["time_ns"])}
+        for name in ("distance", "speed"):
+            self.cells[name] = float_cells(columns[name])
+        # braking and axle load come slower than speed: each value is on several rows
+        for name in ("braking", "axle_load"):
+            self.cells[name] = float_cells(columns[name], repeats=True)
+
+    def rows(self, first_row: int, rows: dict[str, NDArray[Any]]) -> None:
+        """The model columns (MODEL_COLUMNS) of the rows from ``first_row`` on."""
+        stop = first_row + int(rows["status"].size)
+        braking = self.input_columns["braking"][first_row:stop]
+        cells = []
+        for name in CSV_SOURCES:
+            if name in self.cells:
+                cells.append(self.cells[name][first_row:stop])
+            elif name == "status":
+                cells.append(name_cells(rows["status"], self.statuses))
+            elif name == "creepage" and _same_bits(rows[name], braking):
+                cells.append(self.cells["braking"][first_row:stop])  # braking is creepage
+            else:
+                cells.append(float_cells(rows[name]))
+        self.csv.write(csv_text(cells))
+        if self.figures is not None:
+            for name in MODEL_COLUMNS:
+                self.parts[name].append(rows[name])
+
+    def end(self) -> None:
+        self.csv.close()
+        self.cells = {}
+        if self.figures is None:
+            return
+        from . import plots
+
+        columns = {}
+        for name in _FIGURE_COLUMNS:
+            parts = self.parts[name] if name in self.parts else [self.input_columns[name]]
+            dtype = _DTYPES.get(name, np.float64)
+            columns[name] = np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+        model = self.model
+        if model is None:
+            from ..settings import MonitorSettings
+
+            settings = MonitorSettings.from_parameters(self.figures.parameters)
+            model = CorrugationModel(settings.model_config())
+        title = self.figures.title
+        plots.run_report(self.folder / REPORT_PNG, columns, title)
+        plots.growth_map(self.folder / GROWTH_MAP_PNG, columns, model, title)
+
+    def wait(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self.csv.close()
+
+
+def _same_bits(a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+    return a.shape == b.shape and bool(
+        (np.ascontiguousarray(a).view(np.uint64) == np.ascontiguousarray(b).view(np.uint64)).all()
+    )
+
+
+class WriterError(OSError):
+    """The writing process failed (its message says how)."""
+
+
+class RowWriterProcess:
+    """:class:`RowWriter` in a second interpreter: the same calls. Each call's columns are
+    pickled into a file of a temporary folder and the file's name sent over a pipe (a pipe
+    would carry them 64 KiB at a time, each time waiting for this process's busy thread to
+    let go of the interpreter)."""
+
+    def __init__(self, folder: Path, statuses: tuple[str, ...], figures: Figures | None) -> None:
+        root = str(Path(__file__).resolve().parent.parent.parent)
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+        self.spool = Path(tempfile.mkdtemp(prefix="replay-rows-"))
+        self.sent = 0
+        spec = {
+            "folder": str(folder),
+            "statuses": list(statuses),
+            "figures": None if figures is None else [figures.title, figures.parameters],
+        }
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "corrugation_monitor.replay.writer", json.dumps(spec)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env=env,
+        )
+
+    def _send(self, kind: str, payload: Any) -> None:
+        path = self.spool / f"{self.sent:06d}.pickle"
+        self.sent += 1
+        with path.open("wb") as f:
+            pickle.dump(payload, f, protocol=5)
+        stream = self.proc.stdin
+        assert stream is not None
+        try:
+            stream.write(f"{kind} {path}\n".encode())
+            stream.flush()
+        except OSError:  # the process ended: wait() says why
+            pass
+
+    def inputs(self, columns: dict[str, NDArray[Any]]) -> None:
+        self._send("inputs", columns)
+
+    def rows(self, first_row: int, rows: dict[str, NDArray[Any]]) -> None:
+        self._send("rows", (first_row, rows))
+
+    def end(self) -> None:
+        """No more rows: the process finishes the CSV and draws the figures."""
+        self._send("end", None)
+        if self.proc.stdin is not None:
+            try:
+                self.proc.stdin.close()
+            except OSError:
+                pass
+
+    def wait(self) -> None:
+        """Until the files are written; WriterError if that failed."""
+        stream = self.proc.stdout
+        assert stream is not None
+        answer = stream.read().decode("utf-8", "replace").strip()
+        self.proc.wait()
+        if answer != "done":
+            raise WriterError(answer or "the writing process ended unexpectedly")
+
+    def close(self) -> None:
+        """End the process (after wait, it has ended already) and remove the spool."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+        for stream in (self.proc.stdin, self.proc.stdout):
+            if stream is not None:
+                try:
+                    stream.close()
+                except OSError:
+                    pass
+        shutil.rmtree(self.spool, ignore_errors=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The writing process: a RowWriter fed the calls named on stdin; 'done' or the error
+    on stdout."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the replaying process handles Ctrl-C
+    spec = json.loads((argv if argv is not None else sys.argv[1:])[0])
+    figures = None if spec["figures"] is None else Figures(*spec["figures"])
+    if figures is not None:  # import while the inputs are read
+        import matplotlib.backends.backend_agg  # noqa: F401
+        import matplotlib.figure  # noqa: F401
+    calls: IO[bytes] = sys.stdin.buffer
+    out = sys.stdout.buffer
+    writer: RowWriter | None = None
+    try:
+        writer = RowWriter(Path(spec["folder"]), tuple(spec["statuses"]), figures)
+        for line in calls:
+            kind, name = line.decode().rstrip("\n").split(" ", 1)
+            path = Path(name)
+            with path.open("rb") as f:
+                payload = pickle.load(f)
+            path.unlink()
+            if kind == "inputs":
+                writer.inputs(payload)
+            elif kind == "rows":
+                writer.rows(*payload)
+            else:
+                writer.end()
+                out.write(b"done\n")
+                break
+    except Exception as exc:
+        if writer is not None:
+            writer.close()
+        out.write(f"{exc}".encode() if isinstance(exc, OSError) else repr(exc).encode())
+    out.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
