@@ -1,28 +1,35 @@
 """Replay throughput against a bare rosbags read of the same topics (not a timed test).
 
-    python bench/bench_replay.py [--messages 1000000] [--keep DIR]
+    python bench/bench_replay.py [--messages 1000000] [--rounds 3] [--keep DIR]
 
 Builds a long run (the sample scenario repeated back to back until it holds at least
-``--messages`` input messages), then, in one process and on the same file:
+``--messages`` input messages), then measures, in one process, on the same file, in
+interleaved rounds (so that a change in the machine's load hits all three alike):
 
 1. bare read: rosbags AnyReader over the three input topics, deserialize_cdr of every message
-   (nothing else);
-2. replay: the whole tool (cli.run: input logic per message, batched table evaluation,
-   predictions.csv, results bag, summary.json, both figures).
+   (nothing else): the reference of the goal;
+2. raw read, for transparency: the same rosbags loop without deserialize_cdr (the replay does
+   not deserialise message by message; it reads the MCAP chunks itself, see
+   replay/reader.py, so it is not bounded by either loop);
+3. replay: the whole tool (cli.run: reading, the input logic, the batched table evaluation,
+   predictions.csv, the results bag with its diagnostics, summary.json, both figures).
 
-Prints messages/s of both and their ratio (goal: replay >= 0.8 x bare read), then the
-accuracy of the tabulated evaluation the replay uses against the direct model, on a sample of
-the run's own states.
+Prints messages/s of each round and the medians, the ratio replay / bare read (goal: at
+least 0.8) and replay / raw read, the load average, then the accuracy of the tabulated
+evaluation the replay uses against the direct model, on a sample of the run's own states.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
+import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +40,9 @@ from corrugation_monitor.inputs import build_evaluator  # noqa: E402
 from corrugation_monitor.replay import cli, sample  # noqa: E402
 
 
-def bare_read(bag: Path) -> tuple[int, float]:
+def bare_read(bag: Path, deserialise: bool = True) -> tuple[int, float]:
+    """Messages on the input topics and the seconds to read them with rosbags (and to
+    deserialise each, unless ``deserialise`` is false)."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -42,10 +51,21 @@ def bare_read(bag: Path) -> tuple[int, float]:
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         conns = [c for c in reader.connections if c.topic in sample.TOPICS]
         deserialize = reader.deserialize
-        for conn, _, raw in reader.messages(conns):
-            deserialize(raw, conn.msgtype)
-            n += 1
+        if deserialise:
+            for conn, _, raw in reader.messages(conns):
+                deserialize(raw, conn.msgtype)
+                n += 1
+        else:
+            for _ in reader.messages(conns):
+                n += 1
     return n, time.perf_counter() - started
+
+
+def replay_run(bag: Path, out: Path, params: Path) -> tuple[int, float, dict[str, Any]]:
+    shutil.rmtree(out, ignore_errors=True)
+    started = time.perf_counter()
+    summary = cli.run(cli.Options(bags=[bag], out=out, params_file=params, progress=False))
+    return int(summary["input_messages"]), time.perf_counter() - started, summary
 
 
 def accuracy(out: Path, settings_file: Path, n: int = 4000) -> dict[str, float]:
@@ -87,6 +107,7 @@ def accuracy(out: Path, settings_file: Path, n: int = 4000) -> dict[str, float]:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--messages", type=int, default=1_000_000)
+    p.add_argument("--rounds", type=int, default=3, help="interleaved measurements of each")
     p.add_argument("--keep", type=Path, help="build the run and outputs here and keep them")
     args = p.parse_args()
     per_run = sample.scenario().stamps.size
@@ -95,26 +116,40 @@ def main() -> int:
     work.mkdir(parents=True, exist_ok=True)
     bag, out = work / "long_run", work / "out"
     shutil.rmtree(bag, ignore_errors=True)
-    shutil.rmtree(out, ignore_errors=True)
     params = ROOT / "config" / "monitor.yaml"
     try:
         t = time.perf_counter()
         sample.write_bag(bag, sample.scenario(repeat=repeat))
         print(f"built {bag} ({repeat} x the sample run) in {time.perf_counter() - t:.1f} s")
-        bare_read(bag)  # warm the page cache: both measurements read from memory
-        n_bare, t_bare = bare_read(bag)
-        t = time.perf_counter()
-        summary = cli.run(cli.Options(bags=[bag], out=out, params_file=params, progress=False))
-        t_replay = time.perf_counter() - t
-        n_replay = int(summary["input_messages"])
-        assert n_replay == n_bare, (n_replay, n_bare)
-        rate_bare, rate_replay = n_bare / t_bare, n_replay / t_replay
-        print(f"input messages        {n_bare}")
-        print(f"bare rosbags read     {rate_bare:12,.0f} msg/s  ({t_bare:.2f} s)")
-        print(f"replay (whole tool)   {rate_replay:12,.0f} msg/s  ({t_replay:.2f} s)")
-        print(f"ratio replay/bare     {rate_replay / rate_bare:.3f}   (goal >= 0.8)")
+        print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start")
+        bare_read(bag)  # warm the page cache: every measurement reads from memory
+        rates: dict[str, list[float]] = {"bare": [], "raw": [], "replay": []}
+        summary: dict[str, Any] = {}
+        for round_ in range(1, args.rounds + 1):
+            n_bare, t_bare = bare_read(bag)
+            n_raw, t_raw = bare_read(bag, deserialise=False)
+            n_replay, t_replay, summary = replay_run(bag, out, params)
+            assert n_replay == n_bare == n_raw, (n_replay, n_bare, n_raw)
+            rates["bare"].append(n_bare / t_bare)
+            rates["raw"].append(n_raw / t_raw)
+            rates["replay"].append(n_replay / t_replay)
+            print(
+                f"round {round_}: bare {n_bare / t_bare:9,.0f} msg/s ({t_bare:.2f} s), raw "
+                f"{n_raw / t_raw:9,.0f} msg/s ({t_raw:.2f} s), replay "
+                f"{n_replay / t_replay:9,.0f} msg/s ({t_replay:.2f} s): replay/bare "
+                f"{t_bare / t_replay:.3f}, replay/raw {t_raw / t_replay:.3f}"
+            )
+        bare, raw, rep = (statistics.median(rates[k]) for k in ("bare", "raw", "replay"))
+        print(f"input messages                        {n_bare}")
+        print(f"bare rosbags read + deserialize_cdr   {bare:12,.0f} msg/s  (median)")
+        print(f"raw read only (no deserialisation)    {raw:12,.0f} msg/s  (median, reference)")
+        print(f"replay (whole tool)                   {rep:12,.0f} msg/s  (median)")
+        print(f"ratio replay/bare read                {rep / bare:.3f}   (goal >= 0.8)")
+        print(f"ratio replay/raw read                 {rep / raw:.3f}")
+        print(f"load average at the end               {os.getloadavg()[0]:.2f}")
         print(
-            f"predictions           {summary['predictions']} of {summary['speed_rows']['total']}"
+            f"predictions                           {summary['predictions']} of "
+            f"{summary['speed_rows']['total']}"
         )
         acc = accuracy(out, params)
         print(
