@@ -193,6 +193,7 @@ class RowWriterProcess:
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,
+            start_new_session=True,  # Ctrl-C is this process's to handle (it ends the writer)
         )
 
     def _send(self, kind: str, payload: Any) -> None:
