@@ -1,9 +1,14 @@
-"""Open recorded runs with rosbags, check their topics, and stream the inputs in time order.
+"""Open recorded runs with rosbags, check their topics, and read the inputs in time order.
 
 Accepted inputs: rosbag2 directories (sqlite3 or MCAP storage, with ``metadata.yaml``) and
 standalone ``.mcap`` or ``.db3`` files. Several inputs are merged in time order; messages with
 equal time stamps keep the order of the inputs on the command line, then the order within
 their bag, so a replay is deterministic.
+
+The inputs come as columns (:meth:`BagSet.read`): an indexed MCAP file is read chunk by
+chunk, its records parsed with numpy, in the order rosbags gives its messages; anything else
+message by message through rosbags, decoded at once (``test_replay_reader.py`` compares both
+with rosbags' ``messages`` and ``deserialize_cdr``).
 
 Every way an input can be unusable ends in one :class:`ReplayError` with a message that says
 what and where (and, for a missing topic or a wrong type, which topics the bag has).

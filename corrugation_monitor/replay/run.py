@@ -1,12 +1,13 @@
-"""The replay loop: recorded inputs -> the node's input logic -> batched model -> outputs.
+"""The replay loop: the input stage's chunks -> batched model -> outputs.
 
-Per input message, in time order, exactly what the node does per callback: the value goes to
-:meth:`Monitor.on_value` (scaling, refusals, staleness, standstill, nominal fall-backs), with
-the message's log time as its stamp (the node stamps with its clock at reception; replayed
-with sim time that is the same number). A good speed value yields a :class:`Request`. The
-requests are collected and evaluated by :meth:`Monitor.evaluate` in batches, the same call
-the node makes with a batch of one, and the model gives the same numbers for a state alone
-or in a batch.
+The input stage (stage.py) has applied the node's input rules to every message, in time
+order, with the message's log time as its stamp (the node stamps with its clock at
+reception; replayed with sim time that is the same number): each good speed value made a
+:class:`Request`. Here the requests that are not withheld are evaluated by
+:meth:`Monitor.evaluate_states`, chunk by chunk, the steps :meth:`Monitor.evaluate` takes
+with the node's batch of one; the model gives the same numbers for a state alone or in a
+batch. Each chunk's rows go to the rows' writer (writer.py: the CSV and the figures) as they
+are evaluated; then the results bag is written, chunk by chunk.
 
 Diagnostics: the node publishes one at ``diagnostics_rate`` Hz from a timer. Here a report
 is made every ``1/diagnostics_rate`` s of bag time from the first message on, before the
