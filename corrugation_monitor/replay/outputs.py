@@ -165,12 +165,12 @@ def name_cells(codes: NDArray[np.integer[Any]], names: Sequence[str]) -> NDArray
     return table.view(np.uint8).reshape(len(names), width)[np.asarray(codes, dtype=np.intp)]
 
 
-def csv_text(cells: Sequence[NDArray[np.uint8]]) -> str:
-    """CSV rows from the cells of each column (all of as many rows): the cells joined by
-    commas, a newline after each row, the padding deleted."""
+def csv_bytes(cells: Sequence[NDArray[np.uint8]]) -> bytes:
+    """CSV rows (ASCII) from the cells of each column (all of as many rows): the cells
+    joined by commas, a newline after each row, the padding deleted."""
     n = int(cells[0].shape[0])
     if not n:
-        return ""
+        return b""
     width = sum(int(c.shape[1]) + 1 for c in cells)
     rows = np.empty((n, width), dtype=np.uint8)
     at = 0
@@ -180,7 +180,12 @@ def csv_text(cells: Sequence[NDArray[np.uint8]]) -> str:
         rows[:, at] = ord(",")
         at += 1
     rows[:, -1] = ord("\n")
-    return rows.tobytes().translate(None, b" ").decode("ascii")
+    return rows.tobytes().translate(None, b" ")
+
+
+def csv_text(cells: Sequence[NDArray[np.uint8]]) -> str:
+    """:func:`csv_bytes` as text."""
+    return csv_bytes(cells).decode("ascii")
 
 
 def json_clean(value: Any) -> Any:

@@ -36,7 +36,7 @@ from .outputs import (
     CSV_NAME,
     GROWTH_MAP_PNG,
     REPORT_PNG,
-    csv_text,
+    csv_bytes,
     float_cells,
     int_cells,
     name_cells,
@@ -97,8 +97,8 @@ class RowWriter:
         self.statuses = statuses
         self.figures = figures
         self.model = model
-        self.csv = (folder / CSV_NAME).open("w", encoding="utf-8", newline="")
-        self.csv.write(",".join(CSV_COLUMNS) + "\n")
+        self.csv = (folder / CSV_NAME).open("wb")  # ASCII: the rows come as bytes
+        self.csv.write((",".join(CSV_COLUMNS) + "\n").encode("ascii"))
         self.input_columns: dict[str, NDArray[Any]] = {}
         self.cells: dict[str, NDArray[np.uint8]] = {}
         self.parts: dict[str, list[NDArray[Any]]] = {name: [] for name in MODEL_COLUMNS}
@@ -127,7 +127,7 @@ class RowWriter:
                 cells.append(self.cells["braking"][first_row:stop])  # braking is creepage
             else:
                 cells.append(float_cells(rows[name]))
-        self.csv.write(csv_text(cells))
+        self.csv.write(csv_bytes(cells))
         if self.figures is not None:
             for name in MODEL_COLUMNS:
                 self.parts[name].append(rows[name])
