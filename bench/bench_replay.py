@@ -3,8 +3,9 @@
     python bench/bench_replay.py [--messages 1000000] [--rounds 3] [--keep DIR]
 
 Builds a long run (the sample scenario repeated back to back until it holds at least
-``--messages`` input messages), then measures, in one process, on the same file, in
-interleaved rounds (so that a change in the machine's load hits all three alike):
+``--messages`` input messages), then measures, in one process, on the same file, after one
+unmeasured run of each, in interleaved rounds (so that a change in the machine's load hits
+all three alike):
 
 1. bare read: rosbags AnyReader over the three input topics, deserialize_cdr of every message
    (nothing else): the reference of the goal;
@@ -122,7 +123,11 @@ def main() -> int:
         sample.write_bag(bag, sample.scenario(repeat=repeat))
         print(f"built {bag} ({repeat} x the sample run) in {time.perf_counter() - t:.1f} s")
         print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start")
-        bare_read(bag)  # warm the page cache: every measurement reads from memory
+        # one unmeasured run of each: the page cache holds the bag, and the first run's
+        # one-time costs in this process (imports, first calls) are not in the rounds
+        bare_read(bag)
+        bare_read(bag, deserialise=False)
+        replay_run(bag, out, params)
         rates: dict[str, list[float]] = {"bare": [], "raw": [], "replay": []}
         summary: dict[str, Any] = {}
         for round_ in range(1, args.rounds + 1):
